@@ -1,0 +1,103 @@
+"""Evaluation helpers for BoxMapNet outputs: room-box and door F1 at an IoU threshold, TSDF MAE.
+
+Outputs and targets follow :mod:`boxmap.losses` (network dict; list of target dicts).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import torch
+from scipy.optimize import linear_sum_assignment
+from torch import Tensor
+
+from boxmap.boxes.ops import box_iou, upper_pairs
+from boxmap.boxes.tsdf import render_boxmap
+
+__all__ = ["match_count", "f1_scores", "room_f1", "door_f1", "tsdf_mae", "predicted_tsdf"]
+
+
+def match_count(pred: Tensor, gt: Tensor, iou_threshold: float = 0.5) -> int:
+    """Largest number of one-to-one pairs ``pred [N, 4]`` / ``gt [R, 4]`` with IoU >= ``iou_threshold``
+    (Hungarian on the thresholded IoU, ties broken towards higher IoU)."""
+    if pred.shape[0] == 0 or gt.shape[0] == 0:
+        return 0
+    iou = box_iou(pred.detach().double().cpu(), gt.detach().double().cpu()).numpy()
+    ok = iou >= iou_threshold
+    rows, cols = linear_sum_assignment(-(ok + 1e-3 * iou))
+    return int(ok[rows, cols].sum())
+
+
+def f1_scores(tp: int, n_pred: int, n_gt: int) -> dict[str, float]:
+    """Precision, recall, F1 (1.0 when there is nothing to find and nothing found) and the counts."""
+    fp, fn = n_pred - tp, n_gt - tp
+    precision = tp / n_pred if n_pred else float(n_gt == 0)
+    recall = tp / n_gt if n_gt else float(n_pred == 0)
+    f1 = 2 * tp / (2 * tp + fp + fn) if (tp + fp + fn) else 1.0
+    return {"precision": precision, "recall": recall, "f1": f1, "tp": tp, "fp": fp, "fn": fn}
+
+
+@torch.no_grad()
+def room_f1(
+    outputs: Mapping[str, Tensor],
+    targets: list[dict[str, Tensor]],
+    iou_threshold: float = 0.5,
+    exist_threshold: float = 0.5,
+) -> dict[str, float]:
+    """Room-box F1 over a batch: predictions with ``sigmoid(pred_logits) >= exist_threshold`` against
+    ``room_boxes``, matched one-to-one at IoU >= ``iou_threshold``; counts summed over the batch."""
+    keep = outputs["pred_logits"].sigmoid() >= exist_threshold
+    tp = n_pred = n_gt = 0
+    for b, t in enumerate(targets):
+        pred = outputs["pred_boxes"][b][keep[b]]
+        tp += match_count(pred, t["room_boxes"], iou_threshold)
+        n_pred += int(pred.shape[0])
+        n_gt += int(t["room_boxes"].shape[0])
+    return f1_scores(tp, n_pred, n_gt)
+
+
+@torch.no_grad()
+def door_f1(
+    outputs: Mapping[str, Tensor],
+    targets: list[dict[str, Tensor]],
+    iou_threshold: float = 0.5,
+    exist_threshold: float = 0.5,
+) -> dict[str, float]:
+    """Door F1 over a batch: the pairs ``i < j`` with ``sigmoid(door_logits) >= exist_threshold`` (masked by
+    the adjacency) against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
+    boxes, probs = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
+    tp = n_pred = n_gt = 0
+    for b, t in enumerate(targets):
+        pred = boxes[b][probs[b] >= exist_threshold]
+        tp += match_count(pred, t["door_boxes"], iou_threshold)
+        n_pred += int(pred.shape[0])
+        n_gt += int(t["door_boxes"].shape[0])
+    return f1_scores(tp, n_pred, n_gt)
+
+
+@torch.no_grad()
+def predicted_tsdf(
+    outputs: Mapping[str, Tensor],
+    height: int,
+    width: int,
+    gamma_px: float,
+    hard: bool = True,
+    exist_threshold: float = 0.5,
+    include_doors: bool = True,
+) -> Tensor:
+    """The TSDF ``[B, H, W]`` of the predicted rooms (and doors): eq. (4) with gates thresholded to 0/1
+    (``hard``) or the probabilities themselves."""
+    q = outputs["pred_logits"].sigmoid()
+    db, dp = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
+    if hard:
+        q, dp = (q >= exist_threshold).to(q.dtype), (dp >= exist_threshold).to(dp.dtype)
+    if not include_doors:
+        db, dp = None, None
+    return render_boxmap(outputs["pred_boxes"], q, height, width, gamma_px, db, dp)
+
+
+def tsdf_mae(pred: Tensor | np.ndarray, gt: Tensor | np.ndarray) -> float:
+    """Mean absolute error between two TSDFs (same units, any shape)."""
+    pred, gt = torch.as_tensor(pred), torch.as_tensor(gt)
+    return float((pred.double() - gt.double()).abs().mean())

@@ -1,0 +1,29 @@
+"""BoxMapNet: CNN backbone, encoder-decoder transformer and room / door heads (paper Sec. III-A)."""
+
+from boxmap.model.backbone import Backbone
+from boxmap.model.boxmap import PRESETS, BoxMapNet, build_boxmap_net, count_parameters
+from boxmap.model.heads import MLP, DoorHead, RoomHead, reference_boxes
+from boxmap.model.transformer import (
+    Attention,
+    DecoderLayer,
+    EncoderLayer,
+    PositionEmbeddingLearned,
+    Transformer,
+)
+
+__all__ = [
+    "Backbone",
+    "BoxMapNet",
+    "PRESETS",
+    "build_boxmap_net",
+    "count_parameters",
+    "MLP",
+    "DoorHead",
+    "RoomHead",
+    "reference_boxes",
+    "Attention",
+    "DecoderLayer",
+    "EncoderLayer",
+    "PositionEmbeddingLearned",
+    "Transformer",
+]

@@ -1,0 +1,58 @@
+"""Tiny synthetic floorplans rasterised onto a 128 x 128 crop, as BoxMap targets (test helper)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from boxmap.world.floorplan import Box, Door, Floorplan, Room
+from boxmap.world.grid import GridSpec, occupancy_to_channel
+from boxmap.world.raster import rasterize
+
+RES = 0.14
+SIZE = 128
+
+
+def _box(u0, v0, u1, v1) -> Box:
+    return Box(u0 * RES, v0 * RES, u1 * RES, v1 * RES)
+
+
+def make_plan(rng: np.random.Generator, three_rooms: bool = True) -> Floorplan:
+    """Rooms A | B side by side (1-px... 2-px wall gap), optionally C below both; a 6-px door per wall."""
+    gap, door = 2, 6
+    a0, s, b1 = rng.integers(8, 20), rng.integers(50, 70), rng.integers(100, 120)
+    y0, y1, y2 = rng.integers(8, 20), rng.integers(55, 70), rng.integers(100, 120)
+    rooms = [Room((_box(a0, y0, s, y1),)), Room((_box(s + gap, y0, b1, y1),))]
+    dy = rng.integers(y0 + 2, y1 - door - 2)
+    doors = [Door(_box(s + gap / 2 - door / 2, dy, s + gap / 2 + door / 2, dy + door), (0, 1))]
+    if three_rooms:
+        rooms.append(Room((_box(a0, y1 + gap, b1, y2),)))
+        dx = rng.integers(a0 + 2, s - door - 2)
+        doors.append(Door(_box(dx, y1 + gap / 2 - door / 2, dx + door, y1 + gap / 2 + door / 2), (0, 2)))
+    return Floorplan(tuple(rooms), tuple(doors))
+
+
+def plan_target(plan: Floorplan, gamma_px: float = 4.0) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    """Network input ``[2, 128, 128]`` and the target dict of :mod:`boxmap.losses`."""
+    r = rasterize(plan, GridSpec((SIZE, SIZE), RES, (0.0, 0.0)))
+    chan = torch.from_numpy(occupancy_to_channel(r.occupancy))
+    x = torch.stack([chan, chan])
+    return x, {
+        "tsdf": torch.from_numpy(r.tsdf(gamma_px)),
+        "input": x,
+        "room_boxes": torch.from_numpy(r.room_boxes / SIZE).float(),
+        "room_ids": torch.from_numpy(r.room_box_room),
+        "door_boxes": torch.from_numpy(r.door_boxes / SIZE).float(),
+        "door_rooms": torch.from_numpy(r.door_rooms),
+    }
+
+
+def make_batch(n: int = 4, seed: int = 0, gamma_px: float = 4.0):
+    """``(x [n, 2, 128, 128], targets list)``: alternating three- and two-room plans."""
+    rng = np.random.default_rng(seed)
+    xs, ts = [], []
+    for k in range(n):
+        x, t = plan_target(make_plan(rng, three_rooms=k % 2 == 0), gamma_px)
+        xs.append(x)
+        ts.append(t)
+    return torch.stack(xs), ts

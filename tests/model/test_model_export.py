@@ -1,0 +1,22 @@
+"""torch.export of BoxMapNet (eval mode) reproduces the eager forward."""
+
+import torch
+
+from boxmap.model import build_boxmap_net
+
+
+def test_export_small_matches_eager():
+    torch.manual_seed(0)
+    net = build_boxmap_net("small").eval()
+    batch = torch.export.Dim("batch", min=1, max=256)
+    ep = torch.export.export(net, (torch.randn(2, 2, 128, 128),), dynamic_shapes={"x": {0: batch}})
+    exported = ep.module()
+    x = torch.randn(3, 2, 128, 128).clamp(-1, 1)
+    with torch.no_grad():
+        want, got = net(x), exported(x)
+    assert set(got) == set(want)
+    for k, v in want.items():
+        if v.is_floating_point():
+            torch.testing.assert_close(got[k], v, atol=1e-5, rtol=0)
+        else:
+            assert torch.equal(got[k], v), k

@@ -1,0 +1,63 @@
+"""A tiny BoxMapNet overfits one synthetic batch with the matched loss."""
+
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from synthetic import make_batch  # noqa: E402
+
+from boxmap.boxes import box_iou  # noqa: E402
+from boxmap.losses import BoxMapCriterion  # noqa: E402
+from boxmap.metrics import door_f1, room_f1  # noqa: E402
+from boxmap.model import BoxMapNet  # noqa: E402
+
+
+@pytest.fixture
+def one_thread():
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)  # small ops: threads only contend on a shared CPU
+    yield
+    torch.set_num_threads(n)
+
+
+def test_overfit_one_batch_matched(one_thread):
+    torch.manual_seed(0)
+    x, targets = make_batch(4, seed=0)
+    net = BoxMapNet(
+        backbone_channels=(8, 16, 32, 32),
+        d_model=32,
+        nhead=4,
+        num_encoder_layers=1,
+        num_decoder_layers=1,
+        dim_feedforward=64,
+        dropout=0.0,
+        num_queries=4,
+        decoder="detr",
+        query_init="spread",
+    )
+    crit = BoxMapCriterion(mode="matched", log_all=False)
+    steps = 300
+    opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=0.0)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=steps, pct_start=0.15)
+    with torch.no_grad():
+        first = crit(net(x), targets)["loss/total"].item()
+    for _ in range(steps):
+        loss = crit(net(x), targets)["loss/total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+    net.eval()
+    with torch.no_grad():
+        out = net(x)
+        last = crit(out, targets)["loss/total"].item()
+    assert last < 0.1 * first, (first, last)
+    # every ground-truth room box is found at IoU >= 0.8, and nothing else exists
+    f1 = room_f1(out, targets, iou_threshold=0.8)
+    assert f1["f1"] == 1.0, f1
+    for b, t in enumerate(targets):
+        assert box_iou(out["pred_boxes"][b], t["room_boxes"]).max(dim=0).values.min() >= 0.8
+    assert door_f1(out, targets, iou_threshold=0.5)["f1"] == 1.0
