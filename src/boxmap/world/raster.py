@@ -101,19 +101,26 @@ def rasterize(plan: Floorplan, spec: GridSpec | None = None, resolution: float =
     )
 
 
-def tsdf_from_occupancy(occupancy: np.ndarray, gamma: float = DEFAULT_GAMMA_PX) -> np.ndarray:
-    """Ground-truth TSDF ``float32 [H, W]`` in ``[-1, 1]`` of an occupancy grid (see module docstring).
+def signed_distance(occupancy: np.ndarray, clip: float = 64.0) -> np.ndarray:
+    """Signed L-infinity distance ``float32 [H, W]`` in pixels to the free/wall boundary, within ``±clip``.
 
-    Only :data:`FREE` pixels count as free space; everything else (occupied, unknown) is wall. Beyond the
-    grid's border is wall too.
+    Positive in free space, negative elsewhere (see the module docstring). Only :data:`FREE` pixels count
+    as free space; everything else (occupied, unknown) is wall, and so is everything beyond the border.
     """
-    if gamma <= 0:
-        raise ValueError(f"gamma must be positive, got {gamma}")
+    if clip <= 0:
+        raise ValueError(f"clip must be positive, got {clip}")
     free = np.asarray(occupancy) == FREE
-    pad = int(np.ceil(gamma)) + 1
+    pad = int(np.ceil(clip)) + 1
     free_p = np.pad(free, pad, constant_values=False).astype(np.uint8)
     # distance of each free pixel to the nearest non-free pixel and vice versa (zeros are the targets)
     d_free = cv2.distanceTransform(free_p, cv2.DIST_C, 3)
     d_wall = cv2.distanceTransform(1 - free_p, cv2.DIST_C, 3)
     sdf = np.where(free_p > 0, d_free - 0.5, -(d_wall - 0.5))[pad:-pad, pad:-pad]
-    return (np.clip(sdf, -gamma, gamma) / gamma).astype(np.float32)
+    return np.clip(sdf, -clip, clip).astype(np.float32)
+
+
+def tsdf_from_occupancy(occupancy: np.ndarray, gamma: float = DEFAULT_GAMMA_PX) -> np.ndarray:
+    """Ground-truth TSDF ``float32 [H, W]`` in ``[-1, 1]``: :func:`signed_distance` truncated at ``±gamma``, / gamma."""
+    if gamma <= 0:
+        raise ValueError(f"gamma must be positive, got {gamma}")
+    return (signed_distance(occupancy, gamma) / np.float32(gamma)).astype(np.float32)

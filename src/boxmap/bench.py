@@ -1,0 +1,75 @@
+"""``python -m boxmap.bench {sim,plan,model}``: speed benchmarks, one JSON object on stdout.
+
+Ratios are measured side by side in one run (the reference is timed in the same process on the same
+inputs), because these machines are shared and absolute numbers drift.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Sequence
+
+from boxmap import cli
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = cli.parser("python -m boxmap.bench", "Speed benchmarks; print one JSON object.")
+    sub = p.add_subparsers(dest="what", required=True)
+    s = sub.add_parser(
+        "sim",
+        help="laser scans per second (local map included) beside a plain per-ray reference",
+        formatter_class=p.formatter_class,
+    )
+    s.add_argument("--plan", help="plan file of any supported format (default: generated seed 0)")
+    s.add_argument("--beams", type=int, default=360)
+    s.add_argument("--range", type=float, default=9.0, dest="max_range", help="metres")
+    s.add_argument("--seconds", type=float, default=2.0, help="time spent on each side")
+    q = sub.add_parser(
+        "plan", help="A* milliseconds beside skimage's MCP_Geometric on a 256x256 map",
+        formatter_class=p.formatter_class,
+    )
+    q.add_argument("--size", type=int, default=256)
+    q.add_argument("--seed", type=int, default=0)
+    m = sub.add_parser(
+        "model", help="parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)",
+        formatter_class=p.formatter_class,
+    )
+    m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model)")
+    m.add_argument("--batch", type=int, default=32, help="training batch size")
+    args = p.parse_args(argv)
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+    if args.what == "sim":
+        from boxmap.sim.bench import bench_sim
+        from boxmap.world.raster import rasterize
+
+        if args.plan:
+            from boxmap.world.formats import read_plan
+
+            plan = read_plan(args.plan)
+        else:
+            from boxmap.world.generate import generate
+
+            plan = generate(0, 5)
+        world = rasterize(plan)
+        res = bench_sim(
+            world.occupancy, None, beams=args.beams, max_range=args.max_range,
+            resolution=world.spec.resolution, seconds=args.seconds,
+        )
+        res = {"plan": plan.name, "grid": list(world.occupancy.shape), **res}
+    elif args.what == "plan":
+        from boxmap.plan.bench import bench_plan
+
+        res = bench_plan(size=args.size, seed=args.seed)
+    else:
+        from boxmap.model.bench import bench_model
+
+        res = bench_model(tuple(args.models), train_batch=args.batch)
+    print(json.dumps(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(cli.run(main))

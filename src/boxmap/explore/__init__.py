@@ -1,0 +1,1 @@
+"""Exploration: the episode loop, strategies, metrics and pictures."""

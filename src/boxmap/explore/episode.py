@@ -1,0 +1,212 @@
+"""One exploration episode: measure, choose a goal, plan, move; repeat until the strategy is done.
+
+The loop is shared by every strategy (paper §V-VI): the robot takes a laser measurement only when it
+reaches a goal (and once at the start); between goals it follows an A* path on the map accumulated from
+those measurements. Metrics:
+
+* ``steps``: the paper's "total steps", the number of pixels traversed = cell-to-cell moves along the
+  followed paths (a diagonal move counts one step, as an axis move);
+* ``updates``: number of laser measurements integrated (the start counts as one);
+* ``coverage``: share of the ground-truth free cells known free in the accumulated map at the end.
+
+Each stop is recorded with its reason: ``done`` (the strategy has nothing left: no frontier, no
+unvisited room), ``exhausted`` (frontiers remain, but only at goals already measured from: one more
+measurement there cannot clear them), ``unreachable`` (goals remain but none can be reached on the known
+map), ``max_updates``, ``max_steps``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from boxmap.errors import PoseError
+from boxmap.plan import astar, inflate
+from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
+from boxmap.world.grid import FREE
+from boxmap.world.raster import Raster
+
+
+@dataclass
+class ExploreConfig:
+    """Knobs of an episode (distances in pixels unless named otherwise)."""
+
+    max_updates: int = 60
+    max_steps: int = 5000
+    robot_radius: float = 0.14
+    """Metres; obstacles are inflated by ``ceil(robot_radius / resolution)`` pixels for planning."""
+    unknown_traversable: bool = False
+    beams: int = 360
+    max_range: float = 9.0
+    noise_std: float = 0.0
+
+    def inflation_px(self, resolution: float) -> int:
+        return int(np.ceil(self.robot_radius / resolution - 1e-9))
+
+
+@dataclass
+class Decision:
+    """What a strategy chose: a goal cell, and what it looked at (for the pictures)."""
+
+    goal: tuple[int, int] | None
+    reason: str = ""
+    candidates: list[tuple[float, float]] = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+
+class Strategy(Protocol):
+    name: str
+
+    def reset(self, world: Raster, rng: np.random.Generator) -> None: ...
+
+    def decide(self, state: EpisodeState) -> Decision: ...
+
+
+@dataclass
+class EpisodeState:
+    """What a strategy may look at: the accumulated map, the pose, the latest scan, the history."""
+
+    world: Raster
+    map: GlobalMap
+    robot: Robot
+    last_local: np.ndarray
+    inflation_px: int
+    visited: list[tuple[int, int]]
+    config: ExploreConfig
+
+
+@dataclass
+class Snapshot:
+    """The state after one measurement update, for the progression figure."""
+
+    update: int
+    pose: tuple[int, int]
+    grid: np.ndarray
+    path: np.ndarray | None = None
+    goal: tuple[int, int] | None = None
+    candidates: list[tuple[float, float]] = field(default_factory=list)
+
+
+@dataclass
+class EpisodeResult:
+    plan: str
+    strategy: str
+    seed: int
+    start: tuple[int, int]
+    steps: int
+    distance_m: float
+    updates: int
+    stop_reason: str
+    coverage: float
+    memory_bytes: int
+    wall_s: float
+    poses: list[tuple[int, int]]
+    goals: list[tuple[int, int]]
+    snapshots: list[Snapshot] = field(default_factory=list, repr=False)
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d.pop("snapshots")
+        d["start"] = list(self.start)
+        d["poses"] = [list(p) for p in self.poses]
+        d["goals"] = [list(g) for g in self.goals]
+        return d
+
+
+def sample_start(world: Raster, rng: np.random.Generator, inflation_px: int = 0) -> tuple[int, int]:
+    """A random free cell clear of walls by ``inflation_px`` (the robot must fit there)."""
+    ok = (world.occupancy == FREE) & ~inflate(world.occupancy, inflation_px)
+    cells = np.argwhere(ok)
+    if len(cells) == 0:
+        cells = np.argwhere(world.occupancy == FREE)
+    if len(cells) == 0:
+        raise PoseError(f"plan {world.spec}: no free cell to start from")
+    r, c = cells[int(rng.integers(len(cells)))]
+    return int(r), int(c)
+
+
+def run_episode(
+    world: Raster,
+    strategy: Strategy,
+    *,
+    seed: int = 0,
+    start: tuple[int, int] | None = None,
+    config: ExploreConfig | None = None,
+    plan_name: str = "",
+    keep_snapshots: bool = True,
+    on_measurement=None,
+) -> EpisodeResult:
+    """Run one episode of ``strategy`` on ``world`` from ``start`` (default: a random free cell by seed).
+
+    ``on_measurement(prev_grid, scan_local, pose)``, when given, is called at each measurement with the
+    accumulated map before it, the scan's world-frame local map and the robot cell (how the training data
+    is cut from episodes).
+    """
+    cfg = config or ExploreConfig()
+    rng = np.random.default_rng(seed)
+    infl = cfg.inflation_px(world.spec.resolution)
+    start = start if start is not None else sample_start(world, rng, infl)
+    robot = Robot(world.occupancy, start, resolution=world.spec.resolution)
+    laser = Laser(
+        beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=world.spec.resolution
+    )
+    gmap = GlobalMap(world.occupancy.shape)
+    strategy.reset(world, rng)
+    t0 = time.perf_counter()
+    poses, goals, snaps = [], [], []
+    state = None
+    stop = "max_updates"
+    while True:
+        pose = robot.cell
+        _, local = laser.scan_world(world.occupancy, (pose[1] + 0.5, pose[0] + 0.5), rng=rng)
+        if on_measurement is not None:
+            on_measurement(gmap.grid, local, pose)
+        gmap.integrate(local)
+        poses.append(pose)
+        if state is None:
+            state = EpisodeState(world, gmap, robot, local, infl, poses, cfg)
+        state.last_local = local
+        snap = Snapshot(gmap.n_updates, pose, gmap.grid.copy()) if keep_snapshots else None
+        if keep_snapshots:
+            snaps.append(snap)
+        if gmap.n_updates >= cfg.max_updates:
+            stop = "max_updates"
+            break
+        decision = strategy.decide(state)
+        if snap is not None:
+            snap.candidates = decision.candidates
+        if decision.goal is None:
+            stop = decision.reason or "done"
+            break
+        path = astar(
+            gmap.grid, pose, decision.goal, unknown_traversable=cfg.unknown_traversable, inflation_px=infl
+        )
+        if path is None:  # strategies choose reachable goals; this one is not: say so rather than spin
+            stop = "unreachable"
+            break
+        if robot.steps + path.steps > cfg.max_steps:
+            stop = "max_steps"
+            break
+        robot.follow(path.cells)
+        goals.append(tuple(int(v) for v in decision.goal))
+        if snap is not None:
+            snap.path, snap.goal = path.cells, goals[-1]
+    return EpisodeResult(
+        plan=plan_name,
+        strategy=strategy.name,
+        seed=seed,
+        start=start,
+        steps=robot.steps,
+        distance_m=robot.distance_m,
+        updates=gmap.n_updates,
+        stop_reason=stop,
+        coverage=float(free_coverage(gmap.grid, world.occupancy)),
+        memory_bytes=int(gmap.memory_bytes),
+        wall_s=time.perf_counter() - t0,
+        poses=poses,
+        goals=goals,
+        snapshots=snaps,
+    )

@@ -1,0 +1,77 @@
+"""Pictures of exploration episodes: one panel per measurement update (map, path, frontiers, goal)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+
+MAP_COLORS = {UNKNOWN: (0.62, 0.66, 0.72), FREE: (1.0, 1.0, 1.0), OCCUPIED: (0.1, 0.1, 0.1)}
+
+
+def map_image(grid: np.ndarray) -> np.ndarray:
+    """RGB image of an occupancy grid: unknown grey-blue, free white, occupied black."""
+    img = np.zeros(grid.shape + (3,))
+    for code, col in MAP_COLORS.items():
+        img[grid == code] = col
+    return img
+
+
+def _pick(n: int, k: int) -> list[int]:
+    if n <= k:
+        return list(range(n))
+    return sorted(set(np.linspace(0, n - 1, k).round().astype(int).tolist()))
+
+
+def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> Path:
+    """Write a PNG with a panel per update (chosen evenly when there are many) and a ground-truth panel."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    snaps = result.snapshots
+    idx = _pick(len(snaps), max_panels)
+    n = len(idx) + 1
+    cols = min(n, 4)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 3.2 * rows), dpi=110, squeeze=False)
+    trail = np.array(result.poses)
+    for ax, k in zip(axes.flat, idx, strict=False):
+        s = snaps[k]
+        ax.imshow(map_image(s.grid), interpolation="nearest")
+        if s.candidates:
+            c = np.array(s.candidates)
+            ax.scatter(c[:, 1], c[:, 0], s=14, c="tab:orange", marker="o", lw=0, label="frontiers")
+        if s.path is not None:
+            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.2)
+        if s.goal is not None:
+            ax.plot(s.goal[1], s.goal[0], "*", color="red", ms=10)
+        ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=4)
+        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=6)
+        ax.set_title(f"update {s.update}", fontsize=8)
+    ax = axes.flat[len(idx)]
+    ax.imshow(map_image(world.occupancy), interpolation="nearest")
+    for s in snaps:
+        if s.path is not None:
+            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.0)
+    ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
+    ax.set_title("ground truth, path and measurement poses", fontsize=8)
+    for a in axes.flat:
+        a.set_xticks([])
+        a.set_yticks([])
+    for a in list(axes.flat)[n:]:
+        a.axis("off")
+    fig.suptitle(
+        f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
+        f"coverage {result.coverage:.1%}, stop: {result.stop_reason}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
