@@ -1,0 +1,21 @@
+# crops streamed from frontier-exploration episodes on generated plans (boxmap.data)
+_target_: boxmap.data.datamodule.BoxMapDataModule
+batch_size: 16
+num_workers: 1
+gamma_px: ${model.gamma_px}
+n_rooms: [3, 6]
+shards: null          # a folder of pre-built shards (data_pipeline.build) instead of streaming
+plans: null           # a folder of plan files instead of generated plans
+seed: ${seed}
+explore:
+  max_updates: 30
+train:
+  n_plans: 400
+  starts_per_plan: 1
+  augment: true
+val:
+  n_plans: 16
+  length: 64
+test:
+  n_plans: 41
+  length: 123

@@ -1,0 +1,1 @@
+# no logger: metrics are not written, images are skipped

@@ -1,0 +1,30 @@
+# ~1 M parameters: fast on CPU (DESIGN.md prototype sizes)
+_target_: boxmap.lit.BoxMapLitModule
+name: small
+gamma_px: 4.0
+image_every_n_steps: 200
+net:
+  _target_: boxmap.model.BoxMapNet
+  in_channels: 2
+  input_size: 128
+  backbone_channels: [16, 32, 64, 128]
+  d_model: 128
+  nhead: 8
+  num_encoder_layers: 2
+  num_decoder_layers: 2
+  dim_feedforward: 256
+  dropout: 0.0
+  num_queries: 8
+  decoder: detr
+  query_init: spread
+optimizer:
+  _target_: torch.optim.AdamW
+  _partial_: true
+  lr: 3.0e-4
+  weight_decay: 1.0e-4
+scheduler:
+  _target_: boxmap.lit.schedules.warmup_cosine
+  _partial_: true
+  total_steps: ${trainer.max_steps}
+  warmup_steps: 100
+  min_factor: 0.05

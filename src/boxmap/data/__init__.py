@@ -1,0 +1,1 @@
+"""Training data: crops cut from frontier-exploration episodes, streamed or read from shards."""

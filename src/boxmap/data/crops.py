@@ -1,0 +1,74 @@
+"""Training samples: robot-centred 128 x 128 crops of a measurement, with ground truth in crop coordinates.
+
+A sample (all tensors ``float32`` unless said otherwise)::
+
+    input       [2, S, S]  channel 0: the map before this measurement (accumulated occupancy during
+                            pre-training, the rendering of the model's previous graph when fine-tuning),
+                            channel 1: this scan's local map; free +1, occupied -1, unknown 0
+    tsdf        [S, S]     ground-truth TSDF of the plan, truncated at gamma_px and divided by it
+    sdf         [S, S]     the untruncated signed distance in pixels (clipped at ±64), for gamma schedules
+    room_boxes  [R, 4]     room boxes (x0, y0, x1, y1) normalised to [0, 1] over the crop, clipped to it
+    room_ids    [R] int64  room index of each box (boxes of a multi-box room share it)
+    door_boxes  [D, 4]     door boxes, normalised and clipped the same way
+    door_rooms  [D, 2] int64  the two room indices of each door (values of room_ids)
+    pose        [2] int64  robot cell (row, col) in the plan's grid
+    plan_id     int        index of the plan in its source (seed or file order)
+
+Boxes are kept when at least ``min_visible`` of their area (and 2 px of each side) lies inside the crop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boxmap.world.grid import CROP_SIZE, crop_centered, occupancy_to_channel
+from boxmap.world.raster import Raster, signed_distance
+
+SDF_CLIP_PX = 64.0
+
+
+class CropMaker:
+    """Cuts samples out of one world; computes the plan's distance field once."""
+
+    def __init__(self, world: Raster, gamma_px: float = 4.0, size: int = CROP_SIZE, min_visible: float = 0.3):
+        self.world = world
+        self.gamma_px = float(gamma_px)
+        self.size = int(size)
+        self.min_visible = float(min_visible)
+        self.sdf = signed_distance(world.occupancy, SDF_CLIP_PX)
+
+    def crop_boxes(self, boxes_px: np.ndarray, pose_rc) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous-pixel world boxes -> (normalised clipped crop boxes, kept mask)."""
+        s = self.size
+        r0, c0 = pose_rc[0] - s // 2, pose_rc[1] - s // 2
+        b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array([c0, r0, c0, r0], dtype=np.float64)
+        clipped = np.clip(b, 0.0, s)
+        w, h = clipped[:, 2] - clipped[:, 0], clipped[:, 3] - clipped[:, 1]
+        area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+        keep = (w >= 2) & (h >= 2) & (w * h >= self.min_visible * area)
+        return (clipped / s).astype(np.float32), keep
+
+    def sample(self, prev_map: np.ndarray, scan_map: np.ndarray, pose_rc, plan_id: int = 0) -> dict:
+        """One sample from the map before the measurement and the measurement's world-frame local map."""
+        s = self.size
+        ch0 = occupancy_to_channel(crop_centered(prev_map, pose_rc, s))
+        ch1 = occupancy_to_channel(crop_centered(scan_map, pose_rc, s))
+        sdf = crop_centered(self.sdf, pose_rc, s, fill=-SDF_CLIP_PX)
+        w = self.world
+        rb, rkeep = self.crop_boxes(w.room_boxes, pose_rc)
+        db, dkeep = self.crop_boxes(w.door_boxes, pose_rc)
+        room_ids = w.room_box_room[rkeep]
+        present = set(room_ids.tolist())
+        dkeep &= np.array([a in present and b in present for a, b in w.door_rooms], dtype=bool).reshape(-1)
+        return {
+            "input": np.stack([ch0, ch1]).astype(np.float32),
+            "tsdf": (np.clip(sdf, -self.gamma_px, self.gamma_px) / self.gamma_px).astype(np.float32),
+            "sdf": sdf.astype(np.float32),
+            "room_boxes": rb[rkeep],
+            "room_ids": room_ids.astype(np.int64),
+            "door_boxes": db[dkeep],
+            "door_rooms": w.door_rooms[dkeep].astype(np.int64).reshape(-1, 2),
+            "pose": np.asarray(pose_rc, dtype=np.int64),
+            "plan_id": int(plan_id),
+        }
+

@@ -1,0 +1,180 @@
+"""A stream of training crops: frontier exploration from random starts on floorplans (paper §IV-D).
+
+Each worker runs the frontier explorer on its share of the plans and yields one sample
+(:mod:`boxmap.data.crops`) at every measurement. Plans come from a range of generator seeds or from a
+folder of plan files; train, validation and test use disjoint seed ranges (see ``SPLITS``).
+
+Sharding: plan ``k`` of the source (in order) goes to global worker ``k mod (world_size * num_workers)``
+(global worker = rank * num_workers + worker id), so no two workers ever see the same plan. Every random
+choice (start pose, augmentation) is drawn from ``(seed, epoch, plan index, start index)``, so a stream is
+reproducible whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import IterableDataset, get_worker_info
+
+from boxmap.data.augment import random_dihedral
+from boxmap.data.crops import CropMaker
+
+SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
+"""Disjoint generator-seed ranges of the splits."""
+
+
+class PlanSource:
+    """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder``."""
+
+    def __init__(
+        self,
+        n_plans: int | None = None,
+        seed_start: int = 0,
+        n_rooms: int | tuple[int, int] = 5,
+        folder: str | None = None,
+    ):
+        self.folder = folder
+        self.seed_start = int(seed_start)
+        self.n_rooms = n_rooms
+        if folder is not None:
+            from boxmap.world.formats import FORMAT_SUFFIXES
+
+            files = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in FORMAT_SUFFIXES)
+            if not files:
+                raise FileNotFoundError(2, "no plan files", str(folder))
+            self.files = files[:n_plans] if n_plans else files
+            self.n_plans = len(self.files)
+        else:
+            if not n_plans or n_plans <= 0:
+                raise ValueError("n_plans must be positive for generated plans")
+            self.files = None
+            self.n_plans = int(n_plans)
+
+    def __len__(self) -> int:
+        return self.n_plans
+
+    def get(self, k: int):
+        if self.files is not None:
+            from boxmap.world.formats import read_plan
+
+            return read_plan(self.files[k])
+        from boxmap.world.generate import generate
+
+        seed = self.seed_start + k
+        n = self.n_rooms
+        if not isinstance(n, int):
+            lo, hi = n
+            n = lo + seed % (hi - lo + 1)
+        return generate(seed, n)
+
+
+def episode_samples(plan, plan_id: int, rng: np.random.Generator, gamma_px: float, explore: dict | None = None):
+    """All samples of one frontier episode from a random start on ``plan``."""
+    from boxmap.explore.episode import ExploreConfig, run_episode
+    from boxmap.explore.strategies.frontier import FrontierStrategy
+    from boxmap.world.raster import rasterize
+
+    world = rasterize(plan)
+    maker = CropMaker(world, gamma_px=gamma_px)
+    samples: list[dict] = []
+
+    def grab(prev, local, pose):
+        samples.append(maker.sample(prev, local, pose, plan_id))
+
+    cfg = ExploreConfig(**(explore or {}))
+    run_episode(
+        world, FrontierStrategy(), seed=int(rng.integers(2**31)), config=cfg, keep_snapshots=False,
+        on_measurement=grab,
+    )
+    return samples
+
+
+class ExplorationCrops(IterableDataset):
+    """Streams samples of frontier episodes.
+
+    Args:
+        source: where the plans come from (:class:`PlanSource` or its kwargs).
+        starts_per_plan: episodes per plan per epoch, each from its own random start.
+        gamma_px: TSDF truncation of the ``tsdf`` targets.
+        length: stop after this many samples (validation and test: a fixed set); ``None`` loops over the
+            plans ``epochs`` times.
+        epochs: passes over the plans when ``length`` is ``None``; ``None`` is forever (training).
+        augment: random 90-degree rotations and flips.
+        seed: base of every random draw.
+        explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides (e.g. ``max_updates``).
+    """
+
+    def __init__(
+        self,
+        source: PlanSource | dict,
+        starts_per_plan: int = 1,
+        gamma_px: float = 4.0,
+        length: int | None = None,
+        epochs: int | None = None,
+        augment: bool = False,
+        seed: int = 0,
+        explore: dict | None = None,
+    ):
+        super().__init__()
+        self.source = source if isinstance(source, PlanSource) else PlanSource(**source)
+        self.starts_per_plan = int(starts_per_plan)
+        self.gamma_px = float(gamma_px)
+        self.length = length
+        self.epochs = epochs
+        self.augment = augment
+        self.seed = int(seed)
+        self.explore = dict(explore or {})
+        self.epoch = 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+
+    def _shard(self) -> tuple[int, int]:
+        info = get_worker_info()
+        wid, nw = (info.id, info.num_workers) if info is not None else (0, 1)
+        rank, world = 0, 1
+        if torch.distributed.is_available() and torch.distributed.is_initialized():
+            rank, world = torch.distributed.get_rank(), torch.distributed.get_world_size()
+        return rank * nw + wid, world * nw
+
+    def __iter__(self) -> Iterator[dict]:
+        me, n_shards = self._shard()
+        limit = None
+        if self.length is not None:  # a fixed set split over the shards
+            limit = self.length // n_shards + (1 if me < self.length % n_shards else 0)
+        produced, epoch = 0, self.epoch
+        while True:
+            before = produced
+            for k in range(me, len(self.source), n_shards):
+                plan = self.source.get(k)
+                for s in range(self.starts_per_plan):
+                    rng = np.random.default_rng([self.seed, epoch, k, s])
+                    for sample in episode_samples(plan, k, rng, self.gamma_px, self.explore):
+                        if self.augment:
+                            sample = random_dihedral(sample, rng)
+                        yield sample
+                        produced += 1
+                        if limit is not None and produced >= limit:
+                            return
+            epoch += 1  # training loops forever; a fixed set larger than one pass goes around again
+            if produced == before or (self.length is None and self.epochs and epoch - self.epoch >= self.epochs):
+                return
+
+
+def collate(samples: list[dict]) -> dict:
+    """Stack the images; keep the boxes per sample (their counts differ)."""
+    out = {
+        "input": torch.from_numpy(np.stack([s["input"] for s in samples])),
+        "tsdf": torch.from_numpy(np.stack([s["tsdf"] for s in samples])),
+        "sdf": torch.from_numpy(np.stack([s["sdf"] for s in samples])),
+        "pose": torch.from_numpy(np.stack([s["pose"] for s in samples])),
+        "plan_id": torch.tensor([s["plan_id"] for s in samples], dtype=torch.int64),
+    }
+    out["targets"] = [
+        {k: torch.from_numpy(np.asarray(s[k])) for k in ("room_boxes", "room_ids", "door_boxes", "door_rooms")}
+        for s in samples
+    ]
+    return out

@@ -1,0 +1,60 @@
+"""Hydra configs compose and run; checkpoints resume with the global step continuing."""
+
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from boxmap.errors import BoxMapError
+from boxmap.train import CONF_DIR, train
+
+EXPERIMENTS = sorted(p.stem for p in Path(CONF_DIR, "experiment").glob("*.yaml"))
+TINY = [
+    "data.batch_size=2",
+    "data.num_workers=0",
+    "data.n_rooms=[3,3]",
+    "data.explore.max_updates=3",
+    "data.train.n_plans=2",
+    "data.val.n_plans=1",
+    "data.val.length=2",
+    "data.test.n_plans=1",
+    "data.test.length=2",
+]
+
+
+def cfg_for(tmp_path, *overrides):
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return compose("config", overrides=[f"paths.output_dir={tmp_path}", *TINY, *overrides])
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment):
+    cfg = cfg_for(tmp_path, f"experiment={experiment}", "+trainer.fast_dev_run=1", "logger=none",
+                  "model.net.num_encoder_layers=1", "model.net.num_decoder_layers=1")
+    metrics = train(cfg)
+    assert metrics["global_step"] == 1
+
+
+def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
+    over = ["experiment=smoke", "trainer.max_steps=4", "trainer.val_check_interval=2",
+            "callbacks.model_checkpoint.every_n_train_steps=2", "model.image_every_n_steps=2"]
+    m1 = train(cfg_for(tmp_path, *over))
+    run = tmp_path / "train" / "smoke"
+    assert m1["global_step"] == 4
+    assert (run / "checkpoints" / "last.ckpt").is_file()
+    events = list(run.rglob("events.out.tfevents.*"))
+    assert events and sum(e.stat().st_size for e in events) > 1000
+    # a killed run resumes where it stopped: train on to 6
+    m2 = train(cfg_for(tmp_path, *over[:1], "trainer.max_steps=6", *over[2:], "ckpt_path=last"))
+    assert m2["global_step"] == 6
+    ck = torch.load(run / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert ck["global_step"] == 6
+    # a finished run resumed trains max_steps more
+    m3 = train(cfg_for(tmp_path, *over[:1], "trainer.max_steps=2", *over[2:], "ckpt_path=last"))
+    assert m3["global_step"] == 8
+
+
+def test_missing_checkpoint_is_a_clear_error(tmp_path):
+    with pytest.raises(BoxMapError, match="checkpoint not found"):
+        train(cfg_for(tmp_path, "experiment=smoke", "ckpt_path=last", "run_name=nothing-here"))
