@@ -2,3 +2,17 @@
 _target_: boxmap.losses.BoxMapCriterion
 mode: matched
 gamma_px: ${model.gamma_px}
+weights:
+  l2: 1.0
+  wall: 1.0
+  door: 1.0
+  iou: 1.0
+  gate: 1.0
+  match_l1: 5.0
+  match_giou: 2.0
+  match_ce: 1.0
+  match_door_l1: 5.0
+  match_door_giou: 2.0
+  match_door_ce: 1.0
+# compute the inactive terms too, without gradient, to log them (costs a little time)
+log_all: true
