@@ -40,9 +40,9 @@ class PlanSource:
         self.seed_start = int(seed_start)
         self.n_rooms = n_rooms
         if folder is not None:
-            from boxmap.world.formats import FORMAT_SUFFIXES
+            from boxmap.world.formats import PLAN_SUFFIXES
 
-            files = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in FORMAT_SUFFIXES)
+            files = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in PLAN_SUFFIXES)
             if not files:
                 raise FileNotFoundError(2, "no plan files", str(folder))
             self.files = files[:n_plans] if n_plans else files
