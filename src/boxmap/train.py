@@ -48,7 +48,8 @@ def _instantiate_list(node) -> list:
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the model described by ``cfg``; return the final metrics."""
     pl.seed_everything(int(cfg.seed), workers=True)
-    torch.set_float32_matmul_precision("medium")
+    if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
+        torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)
     if ckpt is not None:
         step = int(torch.load(ckpt, map_location="cpu", weights_only=False).get("global_step", 0))
