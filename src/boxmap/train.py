@@ -64,8 +64,8 @@ def train(cfg: DictConfig) -> dict[str, float]:
     net = hydra.utils.instantiate(cfg.model.net)
     criterion = hydra.utils.instantiate(cfg.loss)
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
-    model_cfg.pop("net")
-    module = hydra.utils.instantiate(model_cfg, net=net, criterion=criterion)
+    net_config = {k: v for k, v in model_cfg.pop("net").items() if k != "_target_"}  # else Hydra builds it
+    module = hydra.utils.instantiate(model_cfg, net=net, criterion=criterion, net_config=net_config)
 
     loggers = _instantiate_list(cfg.get("logger"))
     callbacks = _instantiate_list(cfg.get("callbacks"))

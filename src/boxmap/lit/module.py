@@ -36,6 +36,7 @@ class BoxMapLitModule(pl.LightningModule):
     gamma_px: TSDF truncation (the targets' and the rendering's).
     image_every_n_steps: TensorBoard images every N training steps (0: never).
     name: a label for the size preset (logged as a hyper-parameter).
+    net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
     """
 
     def __init__(
@@ -47,8 +48,13 @@ class BoxMapLitModule(pl.LightningModule):
         gamma_px: float = 4.0,
         image_every_n_steps: int = 200,
         name: str = "",
+        net_config: dict | None = None,
     ):
         super().__init__()
+        if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
+            from omegaconf import OmegaConf
+
+            net_config = OmegaConf.to_container(net_config, resolve=True)
         self.save_hyperparameters(ignore=["net", "criterion", "optimizer", "scheduler"], logger=False)
         self.net = net
         self.criterion = criterion
