@@ -3,6 +3,7 @@ _target_: boxmap.lit.BoxMapLitModule
 name: small
 gamma_px: 4.0
 image_every_n_steps: 200
+pretrained: null     # weights to start from: a file, a checkpoint or "shipped"
 net:
   _target_: boxmap.model.BoxMapNet
   in_channels: 2

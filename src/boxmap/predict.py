@@ -31,6 +31,11 @@ def default_weights_path() -> Path:
     return Path(str(resources.files("boxmap") / "assets" / DEFAULT_WEIGHTS))
 
 
+def weights_path_of(spec: str | Path | None) -> Path:
+    """``None`` or ``"shipped"`` -> the shipped model's path; anything else -> that path."""
+    return default_weights_path() if spec in (None, "", "shipped") else Path(spec)
+
+
 @dataclass
 class CropPrediction:
     """Rooms and doors predicted in one crop (boxes normalised ``(x0, y0, x1, y1)`` over the crop).
@@ -108,7 +113,7 @@ def load_net(path: str | Path | None = None) -> tuple[torch.nn.Module, float]:
     """``(BoxMapNet, gamma_px)`` from a weights file or a Lightning checkpoint; a clear error otherwise."""
     from boxmap.model import BoxMapNet
 
-    path = Path(path) if path else default_weights_path()
+    path = weights_path_of(path)
     if not path.is_file():
         raise BoxMapError(f"{path}: model weights not found")
     try:

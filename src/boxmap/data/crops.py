@@ -48,10 +48,19 @@ class CropMaker:
         keep = (w >= 2) & (h >= 2) & (w * h >= self.min_visible * area)
         return (clipped / s).astype(np.float32), keep
 
-    def sample(self, prev_map: np.ndarray, scan_map: np.ndarray, pose_rc, plan_id: int = 0) -> dict:
-        """One sample from the map before the measurement and the measurement's world-frame local map."""
+    def sample(
+        self, prev_map: np.ndarray | None, scan_map: np.ndarray, pose_rc, plan_id: int = 0, ch0=None
+    ) -> dict:
+        """One sample from the map before the measurement and the measurement's world-frame local map.
+
+        ``ch0``, when given, is channel 0 itself (``float [S, S]``, e.g. the rendering of the model's
+        previous graph when fine-tuning) instead of the crop of ``prev_map``.
+        """
         s = self.size
-        ch0 = occupancy_to_channel(crop_centered(prev_map, pose_rc, s))
+        if ch0 is None:
+            ch0 = occupancy_to_channel(crop_centered(prev_map, pose_rc, s))
+        elif np.shape(ch0) != (s, s):
+            raise ValueError(f"channel 0 must be [{s}, {s}], got {np.shape(ch0)}")
         ch1 = occupancy_to_channel(crop_centered(scan_map, pose_rc, s))
         sdf = crop_centered(self.sdf, pose_rc, s, fill=-SDF_CLIP_PX)
         w = self.world

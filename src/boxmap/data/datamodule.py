@@ -18,6 +18,9 @@ class BoxMapDataModule(pl.LightningDataModule):
     seed: base of every random draw of the streams.
     explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides for the data episodes.
     train, val, test: per split ``n_plans``, and ``starts_per_plan``, ``augment``, ``length``.
+    selfpred: fine-tuning: ``{"weights_path": file the trainer refreshes, "fallback_weights": pretrained
+        weights}``; channel 0 of every split is then the model's own previous prediction
+        (:mod:`boxmap.data.selfpred`). ``None``: channel 0 is the accumulated occupancy (pre-training).
     """
 
     def __init__(
@@ -33,6 +36,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         train: dict | None = None,
         val: dict | None = None,
         test: dict | None = None,
+        selfpred: dict | None = None,
     ):
         super().__init__()
         self.batch_size = int(batch_size)
@@ -44,6 +48,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.seed = int(seed)
         self.explore = dict(explore or {})
         self.split_cfg = {"train": dict(train or {}), "val": dict(val or {}), "test": dict(test or {})}
+        self.selfpred = dict(selfpred) if selfpred else None
 
     def dataset(self, split: str):
         cfg = dict(self.split_cfg[split])
@@ -51,12 +56,20 @@ class BoxMapDataModule(pl.LightningDataModule):
         if self.shards:
             from boxmap.data.shards import ShardDataset
 
-            return ShardDataset(self.shards, split=split, length=cfg.get("length"), seed=self.seed)
+            return ShardDataset(
+                self.shards, split=split, length=cfg.get("length"), seed=self.seed, shuffle=split == "train",
+                augment=bool(cfg.get("augment", False)), gamma_px=self.gamma_px,
+            )
         if self.plans:
             source = PlanSource(n_plans=n_plans, folder=self.plans)
         else:
             source = PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=self.n_rooms)
-        ds = ExplorationCrops(
+        cls, extra = ExplorationCrops, {}
+        if self.selfpred:
+            from boxmap.data.selfpred import SelfPredictionCrops
+
+            cls, extra = SelfPredictionCrops, dict(self.selfpred)
+        ds = cls(
             source,
             starts_per_plan=int(cfg.pop("starts_per_plan", 1)),
             gamma_px=self.gamma_px,
@@ -64,6 +77,7 @@ class BoxMapDataModule(pl.LightningDataModule):
             augment=bool(cfg.pop("augment", False)),
             seed=self.seed + {"train": 0, "val": 1, "test": 2}[split],
             explore=self.explore,
+            **extra,
         )
         if cfg:
             raise ValueError(f"unknown data.{split} keys: {sorted(cfg)}")

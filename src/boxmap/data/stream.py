@@ -129,6 +129,10 @@ class ExplorationCrops(IterableDataset):
         self.explore = dict(explore or {})
         self.epoch = 0
 
+    def episode(self, plan, k: int, rng: np.random.Generator) -> list[dict]:
+        """The samples of one episode on plan ``k`` (subclasses change how they are made)."""
+        return episode_samples(plan, k, rng, self.gamma_px, self.explore)
+
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
 
@@ -152,7 +156,7 @@ class ExplorationCrops(IterableDataset):
                 plan = self.source.get(k)
                 for s in range(self.starts_per_plan):
                     rng = np.random.default_rng([self.seed, epoch, k, s])
-                    for sample in episode_samples(plan, k, rng, self.gamma_px, self.explore):
+                    for sample in self.episode(plan, k, rng):
                         if self.augment:
                             sample = random_dihedral(sample, rng)
                         yield sample

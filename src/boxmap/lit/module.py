@@ -37,6 +37,8 @@ class BoxMapLitModule(pl.LightningModule):
     image_every_n_steps: TensorBoard images every N training steps (0: never).
     name: a label for the size preset (logged as a hyper-parameter).
     net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
+    pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
+        model); their net must have the same architecture.
     """
 
     def __init__(
@@ -49,6 +51,7 @@ class BoxMapLitModule(pl.LightningModule):
         image_every_n_steps: int = 200,
         name: str = "",
         net_config: dict | None = None,
+        pretrained: str | None = None,
     ):
         super().__init__()
         if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
@@ -63,6 +66,17 @@ class BoxMapLitModule(pl.LightningModule):
         self.gamma_px = float(gamma_px)
         self.image_every_n_steps = int(image_every_n_steps)
         self._val_counts = None
+        if pretrained:
+            from boxmap.errors import BoxMapError
+            from boxmap.predict import load_net
+
+            src, _ = load_net(pretrained)
+            try:
+                self.net.load_state_dict(src.state_dict())
+            except RuntimeError as e:
+                raise BoxMapError(
+                    f"{pretrained}: pretrained weights do not fit model={name} ({str(e).splitlines()[0]})"
+                ) from None
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.net(x)
