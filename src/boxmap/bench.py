@@ -1,4 +1,4 @@
-"""``python -m boxmap.bench {sim,plan,model}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,plan,model,data}``: speed benchmarks, one JSON object on stdout.
 
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
 inputs), because these machines are shared and absolute numbers drift.
@@ -38,6 +38,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model)")
     m.add_argument("--batch", type=int, default=32, help="training batch size")
+    d = sub.add_parser(
+        "data", help="samples/s of one streaming worker, of shard reading, and consumed by training",
+        formatter_class=p.formatter_class,
+    )
+    d.add_argument("--seconds", type=float, default=3.0, help="streaming time (shard reading: half)")
+    d.add_argument("--batch", type=int, default=16, help="training batch size")
+    d.add_argument("--threads", type=int, default=2, help="torch threads of the training steps")
+    d.add_argument("--model", default="small", help="model config (conf/model) of the training steps")
     args = p.parse_args(argv)
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
@@ -63,6 +71,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from boxmap.plan.bench import bench_plan
 
         res = bench_plan(size=args.size, seed=args.seed)
+    elif args.what == "data":
+        from boxmap.data.bench import bench_data
+
+        res = bench_data(seconds=args.seconds, batch=args.batch, threads=args.threads, model=args.model)
     else:
         from boxmap.model.bench import bench_model
 
