@@ -2,9 +2,11 @@
 
 from pathlib import Path
 
+import hydra
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from boxmap.errors import BoxMapError
 from boxmap.train import CONF_DIR, train
@@ -32,6 +34,13 @@ def cfg_for(tmp_path, *overrides):
 def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment):
     cfg = cfg_for(tmp_path, f"experiment={experiment}", "+trainer.fast_dev_run=1", "logger=none",
                   "model.net.num_encoder_layers=1", "model.net.num_decoder_layers=1")
+    if cfg.model.get("pretrained"):  # finetune: start from weights of this very architecture
+        weights = tmp_path / "pretrained.pt"
+        net_cfg = {k: v for k, v in OmegaConf.to_container(cfg.model.net).items() if k != "_target_"}
+        net = hydra.utils.instantiate(cfg.model.net)
+        torch.save({"format": "boxmap-weights", "version": 1, "net": net_cfg, "state_dict": net.state_dict(),
+                    "gamma_px": 4.0, "card": {}}, weights)
+        cfg.model.pretrained = str(weights)
     metrics = train(cfg)
     assert metrics["global_step"] == 1
 
