@@ -161,8 +161,8 @@ def test_criterion_finite_for_all_modes(mode):
     res["loss/total"].backward()
     grads = [p.grad for p in net.parameters() if p.grad is not None]
     assert grads and all(torch.isfinite(g).all() for g in grads)
-    active = crit.active_terms(5)
-    total = sum(crit.weights[n] * res[f"loss/{n}"] for n in active)
+    active, fade = crit.active_terms(5), crit.matched_factor(5)
+    total = sum(crit.weights[n] * (fade if n in MATCHED_TERMS else 1.0) * res[f"loss/{n}"] for n in active)
     torch.testing.assert_close(res["loss/total"], total)
 
 
@@ -255,3 +255,14 @@ def test_criterion_with_empty_targets():
     res = BoxMapCriterion(mode="hybrid")(out, [empty, empty], step=0)
     assert all(torch.isfinite(v) for v in res.values())
     res["loss/total"].backward()
+
+
+def test_hybrid_matched_terms_fade_to_the_floor():
+    from boxmap.losses import BoxMapCriterion
+
+    c = BoxMapCriterion(mode="hybrid", hybrid_switch_step=100, hybrid_fade_steps=100, hybrid_floor=0.1)
+    assert c.matched_factor(0) == 1.0 and c.matched_factor(100) == 1.0
+    assert c.matched_factor(150) == 0.5
+    assert c.matched_factor(10_000) == 0.1
+    assert "l2" not in c.active_terms(99) and "l2" in c.active_terms(100)
+    assert BoxMapCriterion(mode="matched").matched_factor(10_000) == 1.0

@@ -17,3 +17,5 @@ weights:
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true
 hybrid_switch_step: 1000
+hybrid_fade_steps: 1000
+hybrid_floor: 0.1

@@ -249,11 +249,13 @@ class BoxMapCriterion(nn.Module):
     Args:
         mode: ``"paper"``: ``L_TSDF + L_IoU + L_Gate`` (label-free; matching never contributes);
             ``"matched"``: the :class:`MatchedBoxLoss` terms; ``"hybrid"``: the matched terms always, plus
-            the paper's from step ``hybrid_switch_step`` on.
+            the paper's from step ``hybrid_switch_step`` on, while the matched terms fade linearly over
+            ``hybrid_fade_steps`` to ``hybrid_floor`` of their weight (the TSDF terms take over; the floor
+            keeps the boxes anchored to labels, without which they collapse, DESIGN.md).
         weights: per-term weights overriding :data:`DEFAULT_WEIGHTS` (keys :data:`PAPER_TERMS`,
             :data:`MATCHED_TERMS`).
         gamma_px: TSDF truncation in pixels; must match the targets' ``tsdf``.
-        hybrid_switch_step: see ``mode``.
+        hybrid_switch_step, hybrid_fade_steps, hybrid_floor: see ``mode``.
         door_weight, near_zero, doors_in_map: of :class:`TSDFLoss`.
         cost_class, cost_bbox, cost_giou: of :class:`~boxmap.matching.HungarianMatcher`.
         eos_coef, door_neg_weight: of :class:`MatchedBoxLoss`.
@@ -271,6 +273,8 @@ class BoxMapCriterion(nn.Module):
         weights: Mapping[str, float] | None = None,
         gamma_px: float = 4.0,
         hybrid_switch_step: int = 0,
+        hybrid_fade_steps: int = 1000,
+        hybrid_floor: float = 0.1,
         door_weight: float = 4.0,
         near_zero: float = 0.25,
         doors_in_map: bool = True,
@@ -291,6 +295,8 @@ class BoxMapCriterion(nn.Module):
         self.weights = {**DEFAULT_WEIGHTS, **{k: float(v) for k, v in (weights or {}).items()}}
         self.gamma_px = float(gamma_px)
         self.hybrid_switch_step = int(hybrid_switch_step)
+        self.hybrid_fade_steps = max(int(hybrid_fade_steps), 1)
+        self.hybrid_floor = float(hybrid_floor)
         self.log_all = log_all
         self.tsdf_loss = TSDFLoss(gamma_px, door_weight, near_zero, doors_in_map)
         self.iou_loss = IoULoss()
@@ -299,6 +305,14 @@ class BoxMapCriterion(nn.Module):
             HungarianMatcher(cost_class, cost_bbox, cost_giou), eos_coef, door_neg_weight
         )
         self._calls = 0
+
+    def matched_factor(self, step: int | None = None) -> float:
+        """Multiplier of the matched terms' weights at ``step`` (1 but in ``hybrid`` after the switch)."""
+        if self.mode != "hybrid":
+            return 1.0
+        step = self._calls if step is None else step
+        t = (step - self.hybrid_switch_step) / self.hybrid_fade_steps
+        return float(min(1.0, max(self.hybrid_floor, 1.0 - t)))
 
     def active_terms(self, step: int | None = None) -> tuple[str, ...]:
         """Names of the terms that enter ``loss/total`` at ``step``."""
@@ -342,7 +356,8 @@ class BoxMapCriterion(nn.Module):
             elif self.log_all and possible:
                 with torch.no_grad():
                     terms.update({k: v.detach() for k, v in fn().items()})
-        total = sum(self.weights[n] * terms[n] for n in active)
+        fade = self.matched_factor(step)
+        total = sum(self.weights[n] * (fade if n in MATCHED_TERMS else 1.0) * terms[n] for n in active)
         out = {"loss/total": total}
         out.update({f"loss/{k}": v for k, v in terms.items()})
         return out
