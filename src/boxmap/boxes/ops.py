@@ -156,7 +156,9 @@ def room_adjacency(
     return Adjacency(adjacent=adjacent, soft=soft, edge=edge, segment=segment)
 
 
-def door_boxes_from_edges(segment: Tensor, edge: Tensor, along: Tensor, size: Tensor) -> Tensor:
+def door_boxes_from_edges(
+    segment: Tensor, edge: Tensor, along: Tensor, size: Tensor, across: Tensor | None = None
+) -> Tensor:
     """Square door boxes centred on shared edge segments.
 
     Args:
@@ -166,6 +168,8 @@ def door_boxes_from_edges(segment: Tensor, edge: Tensor, along: Tensor, size: Te
             side flush with the segment's start, 1 with its end (the centre runs over ``[start + s/2,
             end - s/2]``; a segment shorter than the door puts it at the segment's middle).
         size: ``[...]`` door side ``s`` (normalised; square in pixels on a square crop).
+        across: optional ``[...]`` shift of the door centre across the wall (normalised), which lets a
+            door sit where the wall is when the predicted room edges are a little off.
 
     Returns:
         ``[..., 4]`` door boxes ``(x0, y0, x1, y1)`` straddling the wall.
@@ -174,6 +178,8 @@ def door_boxes_from_edges(segment: Tensor, edge: Tensor, along: Tensor, size: Te
     s_lo = torch.where(horizontal, segment[..., 0], segment[..., 1])
     s_hi = torch.where(horizontal, segment[..., 2], segment[..., 3])
     wall = torch.where(horizontal, segment[..., 1], segment[..., 0])
+    if across is not None:
+        wall = wall + across
     lo, hi = s_lo + 0.5 * size, s_hi - 0.5 * size
     c_along = torch.where(hi > lo, lo + along * (hi - lo), 0.5 * (s_lo + s_hi))
     cx = torch.where(horizontal, c_along, wall)

@@ -54,8 +54,8 @@ class BoxMapNet(nn.Module):
             the rest self; :mod:`boxmap.model.transformer`).
         query_init: ``"random"`` or ``"spread"`` reference boxes
             (:func:`~boxmap.model.heads.reference_boxes`).
-        door_size_range, adjacency_tol, adjacency_min_overlap, detach_door_frame: of
-            :class:`~boxmap.model.heads.DoorHead` (normalised units).
+        door_size_range, adjacency_tol, adjacency_min_overlap, detach_door_frame, door_max_offset: of
+            :class:`~boxmap.model.heads.DoorHead` (``max_offset``; normalised units).
         negative_slope: LeakyReLU slope of the backbone.
 
     ``forward(x [B, in_channels, H, W])`` returns a dict (boxes normalised ``(x0, y0, x1, y1)``):
@@ -88,6 +88,7 @@ class BoxMapNet(nn.Module):
         adjacency_tol: float = 0.05,
         adjacency_min_overlap: float = 0.02,
         detach_door_frame: bool = True,
+        door_max_offset: float = 0.0,
         negative_slope: float = 0.01,
     ):
         super().__init__()
@@ -113,6 +114,7 @@ class BoxMapNet(nn.Module):
             adjacency_tol=adjacency_tol,
             adjacency_min_overlap=adjacency_min_overlap,
             detach_frame=detach_door_frame,
+            max_offset=door_max_offset,
         )
 
     def forward(self, x: Tensor) -> dict[str, Tensor]:

@@ -97,6 +97,8 @@ class DoorHead(nn.Module):
         detach_frame: take the room boxes that define the door frame out of the graph, so door losses do
             not move rooms (the paper's hierarchical view: doors assume accurate rooms).
         mask_value: logit of non-adjacent pairs.
+        max_offset: when > 0, a third box output shifts the door across the wall by up to this much
+            (normalised), so doors can sit on the real wall when the predicted room edges miss it a little.
 
     ``forward(hs [B, M, d], room_boxes [B, M, 4])`` returns a dict: ``door_logits [B, M, M]`` (masked),
     ``door_logits_raw [B, M, M]`` (unmasked), ``door_boxes [B, M, M, 4]``, ``adjacency bool [B, M, M]``,
@@ -113,10 +115,12 @@ class DoorHead(nn.Module):
         mask_value: float = -1e4,
         class_layers: int = 2,
         box_layers: int = 3,
+        max_offset: float = 0.0,
     ):
         super().__init__()
+        self.max_offset = float(max_offset)
         self.class_embed = MLP(d_model, d_model, 1, class_layers)
-        self.box_embed = MLP(d_model, d_model, 2, box_layers)
+        self.box_embed = MLP(d_model, d_model, 3 if self.max_offset > 0 else 2, box_layers)
         self.size_min, self.size_max = float(size_range[0]), float(size_range[1])
         self.adjacency_tol, self.adjacency_min_overlap = adjacency_tol, adjacency_min_overlap
         self.detach_frame, self.mask_value = detach_frame, mask_value
@@ -124,11 +128,16 @@ class DoorHead(nn.Module):
     def forward(self, hs: Tensor, room_boxes: Tensor) -> dict[str, Tensor]:
         pair = hs.unsqueeze(2) + hs.unsqueeze(1)  # [B, M, M, d]
         raw = self.class_embed(pair).squeeze(-1)
-        along, s = torch.sigmoid(self.box_embed(pair)).unbind(-1)
+        box = self.box_embed(pair)
+        along, s = torch.sigmoid(box[..., :2]).unbind(-1)
+        across = None
+        if self.max_offset > 0:  # symmetric in (i, j): average the pair's two predictions
+            a = torch.tanh(box[..., 2])
+            across = self.max_offset * 0.5 * (a + a.transpose(1, 2))
         size = self.size_min + s * (self.size_max - self.size_min)
         frame = room_boxes.detach() if self.detach_frame else room_boxes
         adj = room_adjacency(frame, tol=self.adjacency_tol, min_overlap=self.adjacency_min_overlap)
-        boxes = door_boxes_from_edges(adj.segment, adj.edge, along, size)
+        boxes = door_boxes_from_edges(adj.segment, adj.edge, along, size, across)
         logits = torch.where(adj.adjacent, raw, torch.full_like(raw, self.mask_value))
         return {
             "door_logits": logits,
