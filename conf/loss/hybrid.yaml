@@ -16,6 +16,8 @@ weights:
   match_door_ce: 1.0
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true
+# door pairs are ~90% negatives: weight them down (DETR's eos_coef idea)
+door_neg_weight: 0.1
 hybrid_switch_step: 1000
 hybrid_fade_steps: 1000
 hybrid_floor: 0.1

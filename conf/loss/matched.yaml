@@ -16,3 +16,5 @@ weights:
   match_door_ce: 1.0
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true
+# door pairs are ~90% negatives: weight them down (DETR's eos_coef idea)
+door_neg_weight: 0.1

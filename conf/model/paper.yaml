@@ -13,3 +13,4 @@ net:
   num_queries: 6
   decoder: paper
   query_init: random
+  door_max_offset: 0.0

@@ -15,9 +15,10 @@ net:
   num_decoder_layers: 2
   dim_feedforward: 256
   dropout: 0.0
-  num_queries: 8
+  num_queries: 12          # up to ~10 room boxes fall in a crop of a 6-room plan
   decoder: detr
   query_init: spread
+  door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true
