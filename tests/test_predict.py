@@ -13,9 +13,18 @@ from boxmap.train import CONF_DIR, train
 @pytest.fixture(scope="module")
 def ckpt(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("pred")
-    over = [f"paths.output_dir={tmp}", "experiment=smoke", "trainer.max_steps=2", "trainer.val_check_interval=2",
-            "callbacks.model_checkpoint.every_n_train_steps=2", "logger=none", "data.val.length=2",
-            "data.explore.max_updates=3", "model.net.num_encoder_layers=1", "model.net.num_decoder_layers=1"]
+    over = [
+        f"paths.output_dir={tmp}",
+        "experiment=smoke",
+        "trainer.max_steps=2",
+        "trainer.val_check_interval=2",
+        "callbacks.model_checkpoint.every_n_train_steps=2",
+        "logger=none",
+        "data.val.length=2",
+        "data.explore.max_updates=3",
+        "model.net.num_encoder_layers=1",
+        "model.net.num_decoder_layers=1",
+    ]
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         train(compose("config", overrides=over))
     return tmp / "train" / "smoke" / "checkpoints" / "last.ckpt"

@@ -8,10 +8,21 @@ import yaml
 
 def test_two_trial_optuna_sweep(tmp_path):
     cmd = [
-        sys.executable, "-m", "boxmap.train", "-m", "hparams_search=boxmap_optuna", "hydra.sweeper.n_trials=2",
-        "experiment=smoke", "trainer.max_steps=2", "trainer.val_check_interval=2", "data.val.length=2",
-        "data.explore.max_updates=3", "logger=none", f"paths.output_dir={tmp_path}",
-        "model.net.num_encoder_layers=1", "model.net.num_decoder_layers=1",
+        sys.executable,
+        "-m",
+        "boxmap.train",
+        "-m",
+        "hparams_search=boxmap_optuna",
+        "hydra.sweeper.n_trials=2",
+        "experiment=smoke",
+        "trainer.max_steps=2",
+        "trainer.val_check_interval=2",
+        "data.val.length=2",
+        "data.explore.max_updates=3",
+        "logger=none",
+        f"paths.output_dir={tmp_path}",
+        "model.net.num_encoder_layers=1",
+        "model.net.num_decoder_layers=1",
     ]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]

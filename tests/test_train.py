@@ -32,22 +32,42 @@ def cfg_for(tmp_path, *overrides):
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment):
-    cfg = cfg_for(tmp_path, f"experiment={experiment}", "+trainer.fast_dev_run=1", "logger=none",
-                  "model.net.num_encoder_layers=1", "model.net.num_decoder_layers=1")
+    cfg = cfg_for(
+        tmp_path,
+        f"experiment={experiment}",
+        "+trainer.fast_dev_run=1",
+        "logger=none",
+        "model.net.num_encoder_layers=1",
+        "model.net.num_decoder_layers=1",
+    )
     if cfg.model.get("pretrained"):  # finetune: start from weights of this very architecture
         weights = tmp_path / "pretrained.pt"
         net_cfg = {k: v for k, v in OmegaConf.to_container(cfg.model.net).items() if k != "_target_"}
         net = hydra.utils.instantiate(cfg.model.net)
-        torch.save({"format": "boxmap-weights", "version": 1, "net": net_cfg, "state_dict": net.state_dict(),
-                    "gamma_px": 4.0, "card": {}}, weights)
+        torch.save(
+            {
+                "format": "boxmap-weights",
+                "version": 1,
+                "net": net_cfg,
+                "state_dict": net.state_dict(),
+                "gamma_px": 4.0,
+                "card": {},
+            },
+            weights,
+        )
         cfg.model.pretrained = str(weights)
     metrics = train(cfg)
     assert metrics["global_step"] == 1
 
 
 def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
-    over = ["experiment=smoke", "trainer.max_steps=4", "trainer.val_check_interval=2",
-            "callbacks.model_checkpoint.every_n_train_steps=2", "model.image_every_n_steps=2"]
+    over = [
+        "experiment=smoke",
+        "trainer.max_steps=4",
+        "trainer.val_check_interval=2",
+        "callbacks.model_checkpoint.every_n_train_steps=2",
+        "model.image_every_n_steps=2",
+    ]
     m1 = train(cfg_for(tmp_path, *over))
     run = tmp_path / "train" / "smoke"
     assert m1["global_step"] == 4

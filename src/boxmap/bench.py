@@ -27,19 +27,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     s.add_argument("--range", type=float, default=9.0, dest="max_range", help="metres")
     s.add_argument("--seconds", type=float, default=2.0, help="time spent on each side")
     q = sub.add_parser(
-        "plan", help="A* milliseconds beside skimage's MCP_Geometric on a 256x256 map",
+        "plan",
+        help="A* milliseconds beside skimage's MCP_Geometric on a 256x256 map",
         formatter_class=p.formatter_class,
     )
     q.add_argument("--size", type=int, default=256)
     q.add_argument("--seed", type=int, default=0)
     m = sub.add_parser(
-        "model", help="parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)",
+        "model",
+        help="parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)",
         formatter_class=p.formatter_class,
     )
     m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model)")
     m.add_argument("--batch", type=int, default=32, help="training batch size")
     d = sub.add_parser(
-        "data", help="samples/s of one streaming worker, of shard reading, and consumed by training",
+        "data",
+        help="samples/s of one streaming worker, of shard reading, and consumed by training",
         formatter_class=p.formatter_class,
     )
     d.add_argument("--seconds", type=float, default=3.0, help="streaming time (shard reading: half)")
@@ -63,8 +66,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             plan = generate(0, 5)
         world = rasterize(plan)
         res = bench_sim(
-            world.occupancy, None, beams=args.beams, max_range=args.max_range,
-            resolution=world.spec.resolution, seconds=args.seconds,
+            world.occupancy,
+            None,
+            beams=args.beams,
+            max_range=args.max_range,
+            resolution=world.spec.resolution,
+            seconds=args.seconds,
         )
         res = {"plan": plan.name, "grid": list(world.occupancy.shape), **res}
     elif args.what == "plan":

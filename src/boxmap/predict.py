@@ -73,8 +73,9 @@ def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPredic
                 room_boxes=np.clip(boxes[b, keep], 0.0, 1.0).astype(np.float32),
                 room_scores=q[b, keep].astype(np.float32),
                 door_boxes=np.clip(dboxes[b, ii, jj], 0.0, 1.0).astype(np.float32).reshape(-1, 4),
-                door_rooms=np.array([[index[int(i)], index[int(j)]] for i, j in zip(ii, jj, strict=True)],
-                                    dtype=np.int64).reshape(-1, 2),
+                door_rooms=np.array(
+                    [[index[int(i)], index[int(j)]] for i, j in zip(ii, jj, strict=True)], dtype=np.int64
+                ).reshape(-1, 2),
                 door_scores=dq[b, ii, jj].astype(np.float32),
             )
         )
@@ -84,7 +85,9 @@ def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPredic
 class Predictor:
     """A BoxMapNet in eval mode that predicts rooms and doors of crops ``[2, 128, 128]``."""
 
-    def __init__(self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = 4.0, device: str = "cpu"):
+    def __init__(
+        self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = 4.0, device: str = "cpu"
+    ):
         self.net = net.to(device).eval()
         self.threshold = float(threshold)
         self.gamma_px = float(gamma_px)
@@ -122,7 +125,9 @@ def load_net(path: str | Path | None = None) -> tuple[torch.nn.Module, float]:
         try:
             blob = torch.load(path, map_location="cpu", weights_only=False)
         except Exception:  # noqa: BLE001
-            raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint ({type(e).__name__})") from None
+            raise BoxMapError(
+                f"{path}: not a BoxMap weights file or checkpoint ({type(e).__name__})"
+            ) from None
     if not isinstance(blob, dict):
         raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint")
     if blob.get("format") == "boxmap-weights":
@@ -169,8 +174,11 @@ def export_weights(ckpt: str | Path, out: str | Path, card: dict | None = None) 
 def main(argv: Sequence[str] | None = None) -> int:
     p = cli.parser("python -m boxmap.predict", "Export or inspect BoxMap model weights.")
     sub = p.add_subparsers(dest="cmd", required=True)
-    e = sub.add_parser("export", help="weights-only file from a Lightning checkpoint",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    e = sub.add_parser(
+        "export",
+        help="weights-only file from a Lightning checkpoint",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     e.add_argument("ckpt", help="Lightning checkpoint (.ckpt)")
     e.add_argument("--out", required=True, help="output weights file (.pt)")
     e.add_argument("--card", help="JSON file of model-card facts to embed")
@@ -184,8 +192,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         net, gamma = load_net(args.path)
         n = sum(p.numel() for p in net.parameters())
-        print(json.dumps({"path": str(args.path or default_weights_path()), "parameters": n, "gamma_px": gamma,
-                          "num_queries": net.num_queries}))
+        print(
+            json.dumps(
+                {
+                    "path": str(args.path or default_weights_path()),
+                    "parameters": n,
+                    "gamma_px": gamma,
+                    "num_queries": net.num_queries,
+                }
+            )
+        )
     return 0
 
 

@@ -3,7 +3,7 @@
 Examples::
 
     python -m boxmap.train experiment=smoke                 # 30 steps, a checkpoint, TensorBoard events
-    python -m boxmap.train experiment=smoke ckpt_path=last  # resume from runs/train/smoke/checkpoints/last.ckpt
+    python -m boxmap.train experiment=smoke ckpt_path=last  # resume runs/train/smoke/checkpoints/last.ckpt
     python -m boxmap.train model=paper loss=paper trainer.max_steps=2
     python -m boxmap.train --help                           # Hydra's help: groups and options
 
@@ -56,7 +56,10 @@ def train(cfg: DictConfig) -> dict[str, float]:
         if step >= int(cfg.trainer.max_steps):
             with open_dict(cfg):
                 cfg.trainer.max_steps = step + int(cfg.trainer.max_steps)
-            print(f"resuming {ckpt} at step {step}: it reached max_steps, training on to {cfg.trainer.max_steps}")
+            print(
+                f"resuming {ckpt} at step {step}: it reached max_steps, "
+                f"training on to {cfg.trainer.max_steps}"
+            )
         else:
             print(f"resuming {ckpt} at step {step} of {cfg.trainer.max_steps}")
 

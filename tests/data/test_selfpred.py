@@ -34,19 +34,41 @@ def test_render_codes():
 
 def tiny_weights(path, seed=0):
     torch.manual_seed(seed)
-    cfg = dict(backbone_channels=[8, 8, 16, 16], d_model=32, nhead=2, num_encoder_layers=1,
-               num_decoder_layers=1, dim_feedforward=32, num_queries=4, decoder="detr")
+    cfg = dict(
+        backbone_channels=[8, 8, 16, 16],
+        d_model=32,
+        nhead=2,
+        num_encoder_layers=1,
+        num_decoder_layers=1,
+        dim_feedforward=32,
+        num_queries=4,
+        decoder="detr",
+    )
     net = BoxMapNet(**cfg)
-    torch.save({"format": "boxmap-weights", "version": 1, "net": cfg, "state_dict": net.state_dict(),
-                "gamma_px": 4.0, "card": {}}, path)
+    torch.save(
+        {
+            "format": "boxmap-weights",
+            "version": 1,
+            "net": cfg,
+            "state_dict": net.state_dict(),
+            "gamma_px": 4.0,
+            "card": {},
+        },
+        path,
+    )
 
 
 def test_selfpred_stream_feeds_predictions_back(tmp_path):
     w = tmp_path / "w.pt"
     tiny_weights(w)
-    ds = SelfPredictionCrops(PlanSource(n_plans=1, seed_start=3, n_rooms=4), explore={"max_updates": 4},
-                             length=4, weights_path=str(tmp_path / "rollout.pt"), fallback_weights=str(w),
-                             threshold=0.0)
+    ds = SelfPredictionCrops(
+        PlanSource(n_plans=1, seed_start=3, n_rooms=4),
+        explore={"max_updates": 4},
+        length=4,
+        weights_path=str(tmp_path / "rollout.pt"),
+        fallback_weights=str(w),
+        threshold=0.0,
+    )
     samples = list(ds)
     assert len(samples) == 4
     assert (samples[0]["input"][0] == 0).all()  # no graph before the first measurement

@@ -47,7 +47,7 @@ def test_workers_share_no_sample_and_cover_the_single_process_pass():
 
 def test_splits_are_disjoint():
     ranges = sorted(SPLITS.values())
-    assert all(a[1] <= b[0] for a, b in zip(ranges, ranges[1:]))
+    assert all(a[1] <= b[0] for a, b in zip(ranges, ranges[1:], strict=False))
 
 
 def box_mask(boxes, size=32):
@@ -61,7 +61,9 @@ def box_mask(boxes, size=32):
 def test_dihedral_moves_boxes_with_pixels(t, fx, fy):
     boxes = np.array([[0.125, 0.25, 0.5, 0.375], [0.5, 0.0, 0.75, 1.0]], np.float32)
     img = box_mask(boxes)
-    np.testing.assert_array_equal(box_mask(transform_boxes(boxes, t, fx, fy)), transform_image(img, t, fx, fy))
+    np.testing.assert_array_equal(
+        box_mask(transform_boxes(boxes, t, fx, fy)), transform_image(img, t, fx, fy)
+    )
 
 
 def test_random_dihedral_keeps_sample_consistent():

@@ -42,8 +42,13 @@ def test_caps_stop_with_their_reason(world):
 
 def test_on_measurement_sees_the_map_before_each_scan(world):
     seen = []
-    run_episode(world, FrontierStrategy(), seed=2, keep_snapshots=False,
-                on_measurement=lambda prev, local, pose: seen.append((prev.copy(), local, pose)))
+    run_episode(
+        world,
+        FrontierStrategy(),
+        seed=2,
+        keep_snapshots=False,
+        on_measurement=lambda prev, local, pose: seen.append((prev.copy(), local, pose)),
+    )
     assert (seen[0][0] == 0).all()  # nothing known before the first scan
     assert (seen[1][0] != 0).any()
 
@@ -53,7 +58,12 @@ def test_cli_writes_json_and_png(tmp_path):
     from boxmap.world.formats import write_plan
 
     write_plan(generate(0, 4), plan)
-    assert explore_main(["--plan", str(plan), "--strategy", "frontier", "--seed", "0", "--out", str(tmp_path / "run")]) == 0
+    assert (
+        explore_main(
+            ["--plan", str(plan), "--strategy", "frontier", "--seed", "0", "--out", str(tmp_path / "run")]
+        )
+        == 0
+    )
     ep = json.loads((tmp_path / "run" / "episode.json").read_text())
     assert {"steps", "updates", "stop_reason", "coverage"} <= set(ep)
     assert (tmp_path / "run" / "progression.png").stat().st_size > 10_000

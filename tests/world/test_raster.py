@@ -15,16 +15,22 @@ def analytic_box_tsdf(box_px, shape, gamma):
     relu = lambda z: np.maximum(z, 0.0)  # noqa: E731
 
     def f1(x, a, b):
-        return np.minimum(relu(x - a + gamma) - relu(x - a - gamma) - gamma,
-                          -relu(x - b + gamma) + relu(x - b - gamma) + gamma)
+        return np.minimum(
+            relu(x - a + gamma) - relu(x - a - gamma) - gamma,
+            -relu(x - b + gamma) + relu(x - b - gamma) + gamma,
+        )
 
     return np.minimum(f1(uu, u0, u1), f1(vv, v0, v1)) / gamma
 
 
 @settings(max_examples=60, deadline=None)
 @given(
-    x0=st.integers(0, 30), y0=st.integers(0, 30), w=st.integers(1, 40), h=st.integers(1, 40),
-    gamma=st.sampled_from([1.0, 2.5, 4.0, 8.0, 16.0]), res=st.sampled_from([0.05, 0.14, 0.2]),
+    x0=st.integers(0, 30),
+    y0=st.integers(0, 30),
+    w=st.integers(1, 40),
+    h=st.integers(1, 40),
+    gamma=st.sampled_from([1.0, 2.5, 4.0, 8.0, 16.0]),
+    res=st.sampled_from([0.05, 0.14, 0.2]),
 )
 def test_lone_rectangle_tsdf_equals_analytic(x0, y0, w, h, gamma, res):
     plan = Floorplan((Room((Box(x0 * res, y0 * res, (x0 + w) * res, (y0 + h) * res),)),))

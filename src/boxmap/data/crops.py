@@ -41,7 +41,9 @@ class CropMaker:
         """Continuous-pixel world boxes -> (normalised clipped crop boxes, kept mask)."""
         s = self.size
         r0, c0 = pose_rc[0] - s // 2, pose_rc[1] - s // 2
-        b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array([c0, r0, c0, r0], dtype=np.float64)
+        b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array(
+            [c0, r0, c0, r0], dtype=np.float64
+        )
         clipped = np.clip(b, 0.0, s)
         w, h = clipped[:, 2] - clipped[:, 0], clipped[:, 3] - clipped[:, 1]
         area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
@@ -80,4 +82,3 @@ class CropMaker:
             "pose": np.asarray(pose_rc, dtype=np.int64),
             "plan_id": int(plan_id),
         }
-

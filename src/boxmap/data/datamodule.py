@@ -57,8 +57,13 @@ class BoxMapDataModule(pl.LightningDataModule):
             from boxmap.data.shards import ShardDataset
 
             return ShardDataset(
-                self.shards, split=split, length=cfg.get("length"), seed=self.seed, shuffle=split == "train",
-                augment=bool(cfg.get("augment", False)), gamma_px=self.gamma_px,
+                self.shards,
+                split=split,
+                length=cfg.get("length"),
+                seed=self.seed,
+                shuffle=split == "train",
+                augment=bool(cfg.get("augment", False)),
+                gamma_px=self.gamma_px,
             )
         if self.plans:
             source = PlanSource(n_plans=n_plans, folder=self.plans)
@@ -88,8 +93,12 @@ class BoxMapDataModule(pl.LightningDataModule):
         if split == "train" and self.trainer is not None and hasattr(ds, "set_epoch"):
             ds.set_epoch(self.trainer.global_step)  # a resumed run draws fresh episodes
         return DataLoader(
-            ds, batch_size=self.batch_size, num_workers=workers, collate_fn=collate,
-            persistent_workers=False, pin_memory=False,
+            ds,
+            batch_size=self.batch_size,
+            num_workers=workers,
+            collate_fn=collate,
+            persistent_workers=False,
+            pin_memory=False,
         )
 
     def train_dataloader(self) -> DataLoader:

@@ -92,9 +92,7 @@ class RolloutModel:
         self.predictor = None
 
     def refresh(self):
-        from boxmap.predict import Predictor
-
-        from boxmap.predict import weights_path_of
+        from boxmap.predict import Predictor, weights_path_of
 
         path = self.weights_path if self.weights_path and os.path.exists(self.weights_path) else self.fallback
         path = str(weights_path_of(path))
@@ -106,7 +104,9 @@ class RolloutModel:
         return self.predictor
 
 
-def selfpred_samples(plan, plan_id: int, rng, gamma_px: float, model: RolloutModel, explore: dict | None = None):
+def selfpred_samples(
+    plan, plan_id: int, rng, gamma_px: float, model: RolloutModel, explore: dict | None = None
+):
     """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
     from boxmap.explore.episode import ExploreConfig, run_episode
     from boxmap.explore.strategies.frontier import FrontierStrategy
@@ -126,8 +126,12 @@ def selfpred_samples(plan, plan_id: int, rng, gamma_px: float, model: RolloutMod
         samples.append(s)
 
     run_episode(
-        world, FrontierStrategy(), seed=int(rng.integers(2**31)), config=ExploreConfig(**(explore or {})),
-        keep_snapshots=False, on_measurement=grab,
+        world,
+        FrontierStrategy(),
+        seed=int(rng.integers(2**31)),
+        config=ExploreConfig(**(explore or {})),
+        keep_snapshots=False,
+        on_measurement=grab,
     )
     return samples
 
@@ -141,8 +145,14 @@ class SelfPredictionCrops(ExplorationCrops):
         threshold: existence threshold of the rollout predictions.
     """
 
-    def __init__(self, *args, weights_path: str | None = None, fallback_weights: str | None = None,
-                 threshold: float = 0.5, **kw):
+    def __init__(
+        self,
+        *args,
+        weights_path: str | None = None,
+        fallback_weights: str | None = None,
+        threshold: float = 0.5,
+        **kw,
+    ):
         super().__init__(*args, **kw)
         self.model = RolloutModel(weights_path, fallback_weights, threshold)
 
@@ -164,8 +174,17 @@ class RolloutWeights(pl.Callback):
         tmp = Path(self.path + ".tmp")
         tmp.parent.mkdir(parents=True, exist_ok=True)
         state = {k: v.detach().cpu().clone() for k, v in pl_module.net.state_dict().items()}
-        torch.save({"format": "boxmap-weights", "version": 1, "net": dict(cfg), "state_dict": state,
-                    "gamma_px": float(pl_module.gamma_px), "card": {}}, tmp)
+        torch.save(
+            {
+                "format": "boxmap-weights",
+                "version": 1,
+                "net": dict(cfg),
+                "state_dict": state,
+                "gamma_px": float(pl_module.gamma_px),
+                "card": {},
+            },
+            tmp,
+        )
         os.replace(tmp, self.path)  # atomic: workers never read a half-written file
 
     def on_fit_start(self, trainer, pl_module) -> None:

@@ -71,7 +71,9 @@ class PlanSource:
         return generate(seed, n)
 
 
-def episode_samples(plan, plan_id: int, rng: np.random.Generator, gamma_px: float, explore: dict | None = None):
+def episode_samples(
+    plan, plan_id: int, rng: np.random.Generator, gamma_px: float, explore: dict | None = None
+):
     """All samples of one frontier episode from a random start on ``plan``."""
     from boxmap.explore.episode import ExploreConfig, run_episode
     from boxmap.explore.strategies.frontier import FrontierStrategy
@@ -86,7 +88,11 @@ def episode_samples(plan, plan_id: int, rng: np.random.Generator, gamma_px: floa
 
     cfg = ExploreConfig(**(explore or {}))
     run_episode(
-        world, FrontierStrategy(), seed=int(rng.integers(2**31)), config=cfg, keep_snapshots=False,
+        world,
+        FrontierStrategy(),
+        seed=int(rng.integers(2**31)),
+        config=cfg,
+        keep_snapshots=False,
         on_measurement=grab,
     )
     return samples
@@ -164,7 +170,9 @@ class ExplorationCrops(IterableDataset):
                         if limit is not None and produced >= limit:
                             return
             epoch += 1  # training loops forever; a fixed set larger than one pass goes around again
-            if produced == before or (self.length is None and self.epochs and epoch - self.epoch >= self.epochs):
+            if produced == before or (
+                self.length is None and self.epochs and epoch - self.epoch >= self.epochs
+            ):
                 return
 
 
@@ -178,7 +186,10 @@ def collate(samples: list[dict]) -> dict:
         "plan_id": torch.tensor([s["plan_id"] for s in samples], dtype=torch.int64),
     }
     out["targets"] = [
-        {k: torch.from_numpy(np.asarray(s[k])) for k in ("room_boxes", "room_ids", "door_boxes", "door_rooms")}
+        {
+            k: torch.from_numpy(np.asarray(s[k]))
+            for k in ("room_boxes", "room_ids", "door_boxes", "door_rooms")
+        }
         for s in samples
     ]
     return out

@@ -17,8 +17,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "python -m boxmap.explore",
         "Run one exploration episode on a floorplan; write OUT/episode.json and OUT/progression.png.",
     )
-    p.add_argument("--plan", help="plan file of any supported format (default: a generated plan, --plan-seed)")
-    p.add_argument("--plan-seed", type=int, default=0, help="seed of the generated plan when --plan is absent")
+    p.add_argument(
+        "--plan", help="plan file of any supported format (default: a generated plan, --plan-seed)"
+    )
+    p.add_argument(
+        "--plan-seed", type=int, default=0, help="seed of the generated plan when --plan is absent"
+    )
     p.add_argument("--rooms", type=int, default=5, help="rooms of the generated plan when --plan is absent")
     p.add_argument("--strategy", choices=STRATEGIES, default="frontier", help="exploration strategy")
     p.add_argument("--seed", type=int, default=0, help="seed of the start pose and the sensor noise")

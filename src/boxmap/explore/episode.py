@@ -7,7 +7,12 @@ those measurements. Metrics:
 * ``steps``: the paper's "total steps", the number of pixels traversed = cell-to-cell moves along the
   followed paths (a diagonal move counts one step, as an axis move);
 * ``updates``: number of laser measurements integrated (the start counts as one);
-* ``coverage``: share of the ground-truth free cells known free in the accumulated map at the end.
+* ``coverage``: share of the ground-truth free cells known free in the accumulated map at the end;
+* ``memory_bytes``: the strategy's ``memory_bytes()`` when it has one (BoxMap: its graph), else the bytes of
+  the accumulated grid.
+
+A strategy may hand over the path to follow (:attr:`Decision.path`, the oracle's ground-truth paths);
+otherwise the loop plans A* on the accumulated map.
 
 Each stop is recorded with its reason: ``done`` (the strategy has nothing left: no frontier, no
 unvisited room), ``exhausted`` (frontiers remain, but only at goals already measured from: one more
@@ -24,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from boxmap.errors import PoseError
-from boxmap.plan import astar, inflate
+from boxmap.plan import Path, astar, inflate
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
 from boxmap.world.grid import FREE
 from boxmap.world.raster import Raster
@@ -55,6 +60,9 @@ class Decision:
     reason: str = ""
     candidates: list[tuple[float, float]] = field(default_factory=list)
     info: dict = field(default_factory=dict)
+    path: np.ndarray | None = None
+    """Optional ``int [N, 2]`` cells from the robot to ``goal`` to follow instead of A* on the accumulated map
+    (the oracle plans on the ground truth); the robot still checks it against the ground truth."""
 
 
 class Strategy(Protocol):
@@ -88,6 +96,8 @@ class Snapshot:
     path: np.ndarray | None = None
     goal: tuple[int, int] | None = None
     candidates: list[tuple[float, float]] = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+    """The strategy's :attr:`Decision.info` at this update (what the progression figure draws)."""
 
 
 @dataclass
@@ -106,10 +116,18 @@ class EpisodeResult:
     poses: list[tuple[int, int]]
     goals: list[tuple[int, int]]
     snapshots: list[Snapshot] = field(default_factory=list, repr=False)
+    final_grid: np.ndarray | None = field(default=None, repr=False)
+    """The accumulated occupancy map at the end (not in :meth:`to_json`)."""
 
     def to_json(self) -> dict:
-        d = asdict(self)
+        snaps, grid = self.snapshots, self.final_grid
+        self.snapshots, self.final_grid = [], None
+        try:
+            d = asdict(self)
+        finally:
+            self.snapshots, self.final_grid = snaps, grid
         d.pop("snapshots")
+        d.pop("final_grid")
         d["start"] = list(self.start)
         d["poses"] = [list(p) for p in self.poses]
         d["goals"] = [list(g) for g in self.goals]
@@ -178,12 +196,16 @@ def run_episode(
         decision = strategy.decide(state)
         if snap is not None:
             snap.candidates = decision.candidates
+            snap.info = decision.info
         if decision.goal is None:
             stop = decision.reason or "done"
             break
-        path = astar(
-            gmap.grid, pose, decision.goal, unknown_traversable=cfg.unknown_traversable, inflation_px=infl
-        )
+        if decision.path is not None:
+            path = Path(cells=np.asarray(decision.path, dtype=np.int64), cost=float("nan"))
+        else:
+            path = astar(
+                gmap.grid, pose, decision.goal, unknown_traversable=cfg.unknown_traversable, inflation_px=infl
+            )
         if path is None:  # strategies choose reachable goals; this one is not: say so rather than spin
             stop = "unreachable"
             break
@@ -204,9 +226,10 @@ def run_episode(
         updates=gmap.n_updates,
         stop_reason=stop,
         coverage=float(free_coverage(gmap.grid, world.occupancy)),
-        memory_bytes=int(gmap.memory_bytes),
+        memory_bytes=int(strategy.memory_bytes() if hasattr(strategy, "memory_bytes") else gmap.memory_bytes),
         wall_s=time.perf_counter() - t0,
         poses=poses,
         goals=goals,
         snapshots=snaps,
+        final_grid=gmap.grid.copy(),
     )

@@ -85,12 +85,15 @@ class BoxMapLitModule(pl.LightningModule):
     @staticmethod
     def targets_of(batch: dict) -> list[dict]:
         return [
-            {**t, "tsdf": batch["tsdf"][b], "input": batch["input"][b]} for b, t in enumerate(batch["targets"])
+            {**t, "tsdf": batch["tsdf"][b], "input": batch["input"][b]}
+            for b, t in enumerate(batch["targets"])
         ]
 
     def _losses(self, batch, stage: str):
         out = self.net(batch["input"])
-        losses = self.criterion(out, self.targets_of(batch), step=self.global_step if stage == "train" else None)
+        losses = self.criterion(
+            out, self.targets_of(batch), step=self.global_step if stage == "train" else None
+        )
         bs = batch["input"].shape[0]
         logs = {f"{stage}/{k.split('/', 1)[1]}": v.detach() for k, v in losses.items() if k != "loss/total"}
         on = {"on_step": stage == "train", "on_epoch": stage != "train", "batch_size": bs}
@@ -105,7 +108,10 @@ class BoxMapLitModule(pl.LightningModule):
         if self.image_every_n_steps and self.global_step % self.image_every_n_steps == 0:
             counts = self._counts(out, batch)
             self.log_dict(
-                {"train/room_f1": f1_scores(*counts["room"])["f1"], "train/tsdf_mae": counts["mae"] / counts["n"]},
+                {
+                    "train/room_f1": f1_scores(*counts["room"])["f1"],
+                    "train/tsdf_mae": counts["mae"] / counts["n"],
+                },
                 batch_size=batch["input"].shape[0],
             )
             self._log_images(out, batch, "train")
@@ -156,9 +162,17 @@ class BoxMapLitModule(pl.LightningModule):
         room, door = [0, 0, 0], [0, 0, 0]
         for b, t in enumerate(batch["targets"]):
             pr = out["pred_boxes"][b][keep[b]]
-            room = [room[0] + match_count(pr, t["room_boxes"]), room[1] + len(pr), room[2] + len(t["room_boxes"])]
+            room = [
+                room[0] + match_count(pr, t["room_boxes"]),
+                room[1] + len(pr),
+                room[2] + len(t["room_boxes"]),
+            ]
             pd = dboxes[b][dprob[b] >= 0.5]
-            door = [door[0] + match_count(pd, t["door_boxes"]), door[1] + len(pd), door[2] + len(t["door_boxes"])]
+            door = [
+                door[0] + match_count(pd, t["door_boxes"]),
+                door[1] + len(pd),
+                door[2] + len(t["door_boxes"]),
+            ]
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px)
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()

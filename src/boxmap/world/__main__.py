@@ -47,7 +47,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     c.add_argument("dst", help="output JSON path")
     c.add_argument("--format", choices=["native", "houseexpo"], default="native", help="output format")
 
-    i = sub.add_parser("info", help="print a plan's rooms and doors as JSON", formatter_class=p.formatter_class)
+    i = sub.add_parser(
+        "info", help="print a plan's rooms and doors as JSON", formatter_class=p.formatter_class
+    )
     i.add_argument("plan", help="plan file")
 
     args = p.parse_args(argv)
@@ -77,7 +79,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         plan = read_plan(args.plan)
         info = {
             "name": plan.name,
-            "rooms": [{"category": rm.category, "boxes": [b.as_tuple() for b in rm.boxes]} for rm in plan.rooms],
+            "rooms": [
+                {"category": rm.category, "boxes": [b.as_tuple() for b in rm.boxes]} for rm in plan.rooms
+            ],
             "doors": [{"box": d.box.as_tuple(), "rooms": list(d.rooms)} for d in plan.doors],
             "meta": plan.meta,
         }

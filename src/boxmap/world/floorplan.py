@@ -205,7 +205,10 @@ class Floorplan:
     def bbox(self) -> Box:
         boxes = [b for _, b in self.boxes] + [d.box for d in self.doors]
         return Box(
-            min(b.x0 for b in boxes), min(b.y0 for b in boxes), max(b.x1 for b in boxes), max(b.y1 for b in boxes)
+            min(b.x0 for b in boxes),
+            min(b.y0 for b in boxes),
+            max(b.x1 for b in boxes),
+            max(b.y1 for b in boxes),
         )
 
     def door_graph(self):

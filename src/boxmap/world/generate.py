@@ -70,7 +70,13 @@ def generate(seed: int, n_rooms: int = 5, config: GeneratorConfig | None = None,
         if plan is not None:
             rooms, doors, wall = plan
             res = cfg.resolution
-            meta = {"source": "generator", "seed": int(seed), "attempt": attempt, "wall_px": wall, "generator": asdict(cfg)}
+            meta = {
+                "source": "generator",
+                "seed": int(seed),
+                "attempt": attempt,
+                "wall_px": wall,
+                "generator": asdict(cfg),
+            }
             try:
                 return Floorplan(
                     rooms=tuple(
@@ -144,7 +150,7 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
 
     # cut walls: shrink right/bottom sides that are interior to the footprint
     boxes = [[x0, y0, x1 - wall if x1 < w else x1, y1 - wall if y1 < h else y1] for x0, y0, x1, y1 in leaves]
-    for a, b, side in merges:  # b extends across the wall into a by one pixel beyond it
+    for _a, b, side in merges:  # b extends across the wall into a by one pixel beyond it
         bb = boxes[b]
         if side == "right":  # b lies right of a
             bb[0] = leaves[b][0] - wall - 1
@@ -156,7 +162,9 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
             bb[3] = leaves[b][3] + 1
 
     # door candidates: for each pair of rooms, the facing leaf pair with the longest usable wall
-    door_px = [s for s in range(math.ceil(cfg.door[0] / res - 1e-9), math.floor(cfg.door[1] / res + 1e-9) + 1)]
+    door_px = [
+        s for s in range(math.ceil(cfg.door[0] / res - 1e-9), math.floor(cfg.door[1] / res + 1e-9) + 1)
+    ]
     door_px = [s for s in door_px if (s - wall) % 2 == 0 and s > wall]
     if not door_px:
         return None
@@ -248,7 +256,7 @@ def _touching(rects, with_segments=False):
 def _containment_pairs(rects):
     """``(a, b, side)`` where b's side touching a lies strictly within a's; ``side`` is where b is."""
     out = []
-    for i, j, axis, lo, hi, _ in _touching(rects, with_segments=True):
+    for i, j, axis, _lo, _hi, _ in _touching(rects, with_segments=True):
         a, b = rects[i], rects[j]
         # strictly shorter: two boxes sharing a whole side would just make a rectangle
         if axis == "x":
@@ -304,7 +312,18 @@ def _name_rooms(rooms, res):
     order = np.argsort(areas)[::-1]
     names = [""] * len(rooms)
     names[order[0]] = "living"
-    rest = ["kitchen", "bedroom", "bedroom", "study", "bedroom", "dining", "storage", "bedroom", "guest", "study"]
+    rest = [
+        "kitchen",
+        "bedroom",
+        "bedroom",
+        "study",
+        "bedroom",
+        "dining",
+        "storage",
+        "bedroom",
+        "guest",
+        "study",
+    ]
     k = 0
     for idx in order[1:]:
         if areas[idx] < 7.0:

@@ -57,7 +57,7 @@ class Raster:
 
 
 def grid_for(plan: Floorplan, resolution: float = DEFAULT_RESOLUTION, margin: int = 4) -> GridSpec:
-    """The smallest grid holding ``plan`` with ``margin`` wall pixels around it, origin on the pixel lattice."""
+    """The smallest grid holding ``plan`` with ``margin`` wall pixels around it, origin on the lattice."""
     bb = plan.bbox
     ox = np.floor(bb.x0 / resolution + 1e-9) * resolution - margin * resolution
     oy = np.floor(bb.y0 / resolution + 1e-9) * resolution - margin * resolution
@@ -76,7 +76,9 @@ def box_cells(spec: GridSpec, box: Box) -> tuple[slice, slice]:
     return slice(max(r0, 0), max(min(r1, rows), 0)), slice(max(c0, 0), max(min(c1, cols), 0))
 
 
-def rasterize(plan: Floorplan, spec: GridSpec | None = None, resolution: float = DEFAULT_RESOLUTION) -> Raster:
+def rasterize(
+    plan: Floorplan, spec: GridSpec | None = None, resolution: float = DEFAULT_RESOLUTION
+) -> Raster:
     """Occupancy grid, room ids and pixel boxes of ``plan`` on ``spec`` (default :func:`grid_for`)."""
     spec = spec or grid_for(plan, resolution)
     occ = np.full(spec.shape, OCCUPIED, dtype=np.uint8)
@@ -120,7 +122,7 @@ def signed_distance(occupancy: np.ndarray, clip: float = 64.0) -> np.ndarray:
 
 
 def tsdf_from_occupancy(occupancy: np.ndarray, gamma: float = DEFAULT_GAMMA_PX) -> np.ndarray:
-    """Ground-truth TSDF ``float32 [H, W]`` in ``[-1, 1]``: :func:`signed_distance` truncated at ``±gamma``, / gamma."""
+    """Ground-truth TSDF ``float32 [H, W]`` in ``[-1, 1]``: :func:`signed_distance` cut at ±gamma, / gamma."""
     if gamma <= 0:
         raise ValueError(f"gamma must be positive, got {gamma}")
     return (signed_distance(occupancy, gamma) / np.float32(gamma)).astype(np.float32)

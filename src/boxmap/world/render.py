@@ -12,15 +12,24 @@ from boxmap.world.raster import rasterize
 
 ROOM_COLORS = np.array(
     [
-        [0.65, 0.81, 0.89], [0.70, 0.87, 0.54], [0.98, 0.60, 0.60], [0.99, 0.75, 0.44],
-        [0.79, 0.70, 0.84], [1.00, 1.00, 0.60], [0.85, 0.85, 0.85], [0.55, 0.83, 0.78],
-        [0.97, 0.71, 0.85], [0.74, 0.73, 0.85], [0.80, 0.92, 0.77], [1.00, 0.93, 0.44],
+        [0.65, 0.81, 0.89],
+        [0.70, 0.87, 0.54],
+        [0.98, 0.60, 0.60],
+        [0.99, 0.75, 0.44],
+        [0.79, 0.70, 0.84],
+        [1.00, 1.00, 0.60],
+        [0.85, 0.85, 0.85],
+        [0.55, 0.83, 0.78],
+        [0.97, 0.71, 0.85],
+        [0.74, 0.73, 0.85],
+        [0.80, 0.92, 0.77],
+        [1.00, 0.93, 0.44],
     ]
 )
 
 
 def plan_image(plan: Floorplan, resolution: float = DEFAULT_RESOLUTION) -> tuple[np.ndarray, object]:
-    """RGB float image ``[H, W, 3]`` of the raster (walls dark, rooms coloured, doors white) and its raster."""
+    """RGB float image ``[H, W, 3]`` (walls dark, rooms coloured, doors white) and the raster it shows."""
     ras = rasterize(plan, resolution=resolution)
     img = np.full(ras.occupancy.shape + (3,), 0.15)
     img[ras.occupancy == FREE] = 1.0
@@ -35,10 +44,8 @@ def draw_plan(ax, plan: Floorplan, resolution: float = DEFAULT_RESOLUTION, label
 
     img, ras = plan_image(plan, resolution)
     ax.imshow(img, interpolation="nearest")
-    for (u0, v0, u1, v1), i in zip(ras.room_boxes, ras.room_box_room, strict=True):
-        ax.add_patch(
-            Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=False, lw=1.0, ls="--", ec="0.3")
-        )
+    for u0, v0, u1, v1 in ras.room_boxes:
+        ax.add_patch(Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=False, lw=1.0, ls="--", ec="0.3"))
     for u0, v0, u1, v1 in ras.door_boxes:
         ax.add_patch(Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=False, lw=1.5, ec="crimson"))
     if labels:
