@@ -12,7 +12,7 @@ def test_door_offset_shifts_across_the_wall_only():
     torch.testing.assert_close(b - a, torch.tensor([[0.0, 0.02, 0.0, 0.02]]))
 
 
-def test_net_with_door_offset_is_symmetric_and_bounded():
+def test_net_with_door_offset_adds_a_head_output_and_stays_symmetric():
     torch.manual_seed(0)
     kw = dict(
         backbone_channels=[8, 8, 16, 16],
