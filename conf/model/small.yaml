@@ -15,7 +15,7 @@ net:
   num_decoder_layers: 2
   dim_feedforward: 256
   dropout: 0.0
-  num_queries: 12          # up to ~10 room boxes fall in a crop of a 6-room plan
+  num_queries: 8            # 12 learned slower: room F1 0.30 vs 0.48 at step 1500 (runs in the note)
   decoder: detr
   query_init: spread
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
