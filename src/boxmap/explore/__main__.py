@@ -8,8 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from boxmap import cli
-
-STRATEGIES = ("frontier",)
+from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -31,13 +30,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--max-steps", type=int, default=5000, help="cap on steps (pixels traversed)")
     p.add_argument("--lam", type=float, default=0.05, help="frontier reward weight of the information gain")
     p.add_argument("--noise", type=float, default=0.0, help="laser range noise std, metres")
+    p.add_argument("--weights", help="model weights or Lightning checkpoint for greedy/rh/frontier_nn/hybrid "
+                   "(default: the shipped boxmap/assets/boxmap_small.pt)")
+    p.add_argument("--alpha", type=float, default=0.5,
+                   help="graph strategies: room position between centroid (0) and entry door (1)")
     p.add_argument("--out", required=True, help="output directory")
     args = p.parse_args(argv)
 
     from boxmap.explore.episode import ExploreConfig, run_episode
-    from boxmap.explore.plots import progression_figure
-    from boxmap.explore.strategies.frontier import FrontierStrategy
+    from boxmap.explore.figures import progression_fig4
+    from boxmap.explore.strategies import make_strategy
     from boxmap.world.raster import rasterize
+
+    predictor = None
+    if args.strategy in NEEDS_MODEL:  # load first: a missing weights file is a one-line error
+        import torch
+
+        from boxmap.graph.predictors import ModelPredictor, load_predictor
+
+        torch.set_num_threads(1)  # batch-1 inference: more threads only contend
+        predictor = ModelPredictor(load_predictor(args.weights))
 
     if args.plan:
         from boxmap.world.formats import read_plan
@@ -49,13 +61,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         plan = generate(args.plan_seed, args.rooms)
     world = rasterize(plan)
     cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
-    strategy = FrontierStrategy(lam=args.lam)
+    if args.strategy in ("frontier", "frontier_nn"):
+        kw = {"lam": args.lam} if args.strategy == "frontier" else {}
+    elif args.strategy == "oracle":
+        kw = {}
+    else:
+        kw = {"alpha": args.alpha}
+    strategy = make_strategy(args.strategy, predictor=predictor, **kw)
     start = tuple(args.start) if args.start else None
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "episode.json").write_text(json.dumps(res.to_json(), indent=1))
-    progression_figure(res, world, out / "progression.png")
+    progression_fig4(res, world, out / "progression.png")
     print(
         f"{res.strategy}: {res.steps} steps, {res.updates} updates, coverage {res.coverage:.1%}, "
         f"stop {res.stop_reason} -> {out}/episode.json, {out}/progression.png"

@@ -1,0 +1,27 @@
+# Exploration evaluation: `python -m boxmap.evaluate [eval.key=value ...] [out=DIR]`
+# (paper §VI: 41 five-room test plans x 3 random starts, every strategy, the shipped model)
+eval:
+  plans: null            # a folder of plan files of any supported format; null: generated test plans
+  n_plans: 41            # generated: seeds 1_100_000 + k (the test split); folder: its first n files
+  n_rooms: 5             # rooms of the generated plans
+  n_starts: 3            # random starts per plan (the same for every strategy)
+  strategies: [greedy, rh, frontier, frontier_nn, hybrid, oracle]   # also: greedy_gt, rh_gt
+  weights: null          # weights file or Lightning checkpoint; null: boxmap/assets/boxmap_small.pt
+  predictor: model       # model | oracle (ground-truth crop boxes for every model strategy)
+  threshold: 0.5         # existence probability of kept boxes
+  workers: 1             # parallel episode processes (each loads the model)
+  torch_threads: 1       # torch threads per process (batch-1 inference is fastest on one)
+  seed: 0                # base of the start seeds
+  figures: true          # progression_<strategy>.png of the first episode of each strategy
+  progress: true
+  explore:               # boxmap.explore.episode.ExploreConfig
+    max_updates: 60
+    max_steps: 5000
+  strategy_kwargs: {}    # per strategy, e.g. {greedy: {alpha: 0.6}, frontier: {lam: 0.05}}
+out: runs/eval/default
+hydra:
+  run:
+    dir: ${out}/hydra
+  output_subdir: null
+  job:
+    chdir: false

@@ -1,0 +1,154 @@
+"""Figures of the evaluation: a Fig. 4-like progression per episode and the Fig. 6 violin plots.
+
+Progression (:func:`progression_fig4`), one column per measurement update (evenly chosen when there are
+many). For the graph strategies (greedy, rh, hybrid) the rows are the paper's: (1) the network's channel 0
+(the last graph instantiated as a map, or the accumulated map for Hybrid), (2) the scan, (3) the predicted
+room (colours) and door (black) boxes over the input, (4) the plan: the rendered graph with visited rooms
+shaded, Ĝ^nav edges, the robot (purple dot), the goal (red star) and the door it enters by (red diamond),
+and the A* path, (5) the ground truth with the measurement poses so far (green dots). Frontier NN draws its
+completion in row 3 and the frontiers in row 4. Other strategies (frontier, oracle) fall back to
+:func:`boxmap.explore.plots.progression_figure`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from boxmap.explore.plots import _pick, map_image, progression_figure
+
+ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
+               "tab:olive", "tab:cyan", "gold"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _signed(ax, x):
+    ax.imshow(np.asarray(x), cmap="gray", vmin=-1, vmax=1, interpolation="nearest")
+
+
+def _rect(ax, b, color, lw=1.2, fill=False, alpha=1.0, scale=1.0):
+    from matplotlib.patches import Rectangle
+
+    u0, v0, u1, v1 = (float(v) * scale for v in b)
+    ax.add_patch(Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=fill, edgecolor=color,
+                           facecolor=color if fill else "none", lw=lw, alpha=alpha))
+
+
+def progression_fig4(result, world, out: str | Path, max_cols: int = 6) -> Path:
+    """Write the progression PNG of one episode (see the module docstring)."""
+    snaps = result.snapshots
+    kind = snaps[0].info.get("kind") if snaps and snaps[0].info else None
+    if kind not in ("topo", "frontier_nn"):
+        return progression_figure(result, world, out)
+    plt = _plt()
+    drawable = [k for k, s in enumerate(snaps) if s.info]  # the last update of a capped episode has none
+    idx = [drawable[i] for i in _pick(len(drawable), max_cols)]
+    rows = 5
+    fig, axes = plt.subplots(rows, len(idx), figsize=(2.3 * len(idx), 2.3 * rows), dpi=100, squeeze=False)
+    trail = np.array(result.poses)
+    s_crop = 128
+    for col, k in enumerate(idx):
+        s = snaps[k]
+        info = s.info
+        x = info["inputs"]
+        _signed(axes[0, col], x[0])
+        _signed(axes[1, col], x[1])
+        ax = axes[2, col]
+        _signed(ax, 0.5 * x[0] + x[1])
+        for n, b in enumerate(info.get("pred_rooms", [])):
+            _rect(ax, b, ROOM_COLORS[n % len(ROOM_COLORS)], 1.4, scale=s_crop)
+        for b in info.get("pred_doors", []):
+            _rect(ax, b, "black", 1.6, scale=s_crop)
+        ax = axes[3, col]
+        if kind == "topo":
+            ax.imshow(map_image(info["render"]), interpolation="nearest")
+            rooms = info["rooms"]
+            for gi, grp in enumerate(info["groups"]):
+                for bid in grp:
+                    color = ROOM_COLORS[gi % len(ROOM_COLORS)]
+                    _rect(ax, rooms[bid], color, 1.0)
+                    if info["visited"][gi]:
+                        _rect(ax, rooms[bid], color, 0, fill=True, alpha=0.25)
+            for bb, _, is_open in info["doors"].values():
+                _rect(ax, bb, "black" if is_open else "grey", 1.2)
+            pos = info["nav_pos"]
+            for a, b in info["nav_edges"]:
+                pa, pb = pos[a], pos[b]
+                ax.plot([pa[0] - 0.5, pb[0] - 0.5], [pa[1] - 0.5, pb[1] - 0.5], "-", color="0.4", lw=0.5)
+            if info.get("door") is not None:
+                d = info["door"]
+                ax.plot(d[0] - 0.5, d[1] - 0.5, "D", color="red", ms=5)
+        else:
+            ax.imshow(map_image(s.grid), interpolation="nearest")
+            comp = info["completion"]
+            over = np.zeros(comp.shape + (4,))
+            over[(comp == 1) & (s.grid == 0)] = (0.2, 0.6, 1.0, 0.45)
+            ax.imshow(over, interpolation="nearest")
+            if s.candidates:
+                c = np.array(s.candidates)
+                ax.scatter(c[:, 1], c[:, 0], s=10, c="tab:orange", lw=0)
+        if s.path is not None:
+            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.0)
+        if s.goal is not None:
+            ax.plot(s.goal[1], s.goal[0], "*", color="red", ms=9)
+        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=5)
+        ax = axes[4, col]
+        ax.imshow(map_image(world.occupancy), interpolation="nearest")
+        ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=6)
+        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=5)
+        axes[0, col].set_title(f"update {s.update}", fontsize=8)
+    labels = (["graph as map" if kind == "topo" else "accumulated map", "scan", "predicted boxes",
+               "plan" if kind == "topo" else "completion + frontiers", "ground truth"])
+    for r, lab in enumerate(labels):
+        axes[r, 0].set_ylabel(lab, fontsize=8)
+    for a in axes.flat:
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.suptitle(f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
+                 f"stop: {result.stop_reason}", fontsize=9)
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
+                  labels: dict | None = None) -> Path:
+    """Fig. 6: violins (kernel density over a box plot) of steps and updates per strategy.
+
+    ``values[strategy] = {"steps": [...], "updates": [...]}``.
+    """
+    plt = _plt()
+    names = [n for n in values if values[n]["steps"]]
+    fig, axes = plt.subplots(1, 2, figsize=(max(6, 1.4 * len(names) * 2), 3.6), dpi=110)
+    for ax, key, title in zip(axes, ("steps", "updates"), ("(a) total steps", "(b) measurement updates"),
+                              strict=True):
+        data = [np.asarray(values[n][key], dtype=float) for n in names]
+        if data:
+            pos = np.arange(1, len(names) + 1)
+            ok = [d if d.std() > 0 else d + np.linspace(-1e-3, 1e-3, len(d)) for d in data]
+            parts = ax.violinplot(ok, positions=pos, showextrema=False, widths=0.8)
+            for b in parts["bodies"]:
+                b.set_alpha(0.45)
+            ax.boxplot(data, positions=pos, widths=0.18, showfliers=False)
+            ax.set_xticks(pos)
+            ax.set_xticklabels([(labels or {}).get(n, n) for n in names], rotation=30, ha="right", fontsize=7)
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out

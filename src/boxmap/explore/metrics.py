@@ -1,0 +1,95 @@
+"""Exploration metrics of the paper's Table I and the success rate.
+
+* **R1** ``steps``: pixels traversed (cell-to-cell moves, :mod:`boxmap.explore.episode`).
+* **R2** ``updates``: laser measurements integrated (the start counts).
+* **M1** ``memory_bytes``: bytes of the map each method must keep to go on exploring: BoxMap (C1, C2) its
+  serialised graph Ĝ^topo (:meth:`boxmap.graph.topo.TopoGraph.to_bytes`, ``O(M^2)`` in the number of
+  boxes M), the frontier methods (C3, C4) and Hybrid (C5) the accumulated ``uint8`` grid (``O(N^2)`` for an
+  ``N x N`` map).
+* **M2** ``ssim``: :func:`skimage.metrics.structural_similarity` between the final TSDF and the ground-truth
+  TSDF over the whole plan grid (the plan's bounding box plus the raster's 4-pixel margin), both truncated
+  at ``gamma_px = 4`` and divided by it, so ``data_range = 2`` (values in ``[-1, 1]``); default 7 x 7
+  uniform window (``win_size=7``, ``gaussian_weights=False``, K1 = 0.01, K2 = 0.03). The final TSDF is
+  that of the method's final map: the rendered graph for BoxMap and Hybrid, the accumulated map for the
+  frontier methods; in both only FREE cells are free space (unknown counts as wall, as in the ground truth
+  where everything but rooms and doors is wall).
+* **M3** ``hamming``: share of pixels whose class differs between the final map and the ground truth, with
+  two classes, free (FREE) and not free (OCCUPIED or UNKNOWN), counted inside the bounding box of the
+  ground truth's free space (the plan's rooms and doors; the raster's wall margin is left out).
+* ``success``: share of the ground-truth room area (pixels of ``Raster.room_id >= 0``) that is known FREE in
+  the accumulated map at the end: what the robot actually observed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from skimage.metrics import structural_similarity
+
+from boxmap.world.grid import FREE
+from boxmap.world.raster import tsdf_from_occupancy
+
+SSIM_KW = {"data_range": 2.0, "win_size": 7, "gaussian_weights": False}
+GAMMA_PX = 4.0
+
+
+def ssim(a: np.ndarray, b: np.ndarray) -> float:
+    """SSIM of two TSDFs in ``[-1, 1]`` (see the module docstring for the parameters)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.shape != b.shape:
+        raise ValueError(f"shapes differ: {a.shape} vs {b.shape}")
+    if min(a.shape) < SSIM_KW["win_size"]:
+        return float(np.mean(a == b))
+    return float(structural_similarity(a, b, **SSIM_KW))
+
+
+def tsdf_ssim(final_map: np.ndarray, gt_occupancy: np.ndarray, gamma_px: float = GAMMA_PX) -> float:
+    """M2: SSIM between the TSDFs of a final occupancy map and of the ground truth."""
+    return ssim(tsdf_from_occupancy(final_map, gamma_px), tsdf_from_occupancy(gt_occupancy, gamma_px))
+
+
+def free_bbox(gt_occupancy: np.ndarray) -> tuple[slice, slice]:
+    rr, cc = np.nonzero(np.asarray(gt_occupancy) == FREE)
+    if len(rr) == 0:
+        return slice(0, 0), slice(0, 0)
+    return slice(int(rr.min()), int(rr.max()) + 1), slice(int(cc.min()), int(cc.max()) + 1)
+
+
+def hamming(final_map: np.ndarray, gt_occupancy: np.ndarray) -> float:
+    """M3: share of pixels whose free / not-free class differs, in the ground truth's free bounding box."""
+    a, b = np.asarray(final_map), np.asarray(gt_occupancy)
+    if a.shape != b.shape:
+        raise ValueError(f"shapes differ: {a.shape} vs {b.shape}")
+    rs, cs = free_bbox(b)
+    fa, fb = a[rs, cs] == FREE, b[rs, cs] == FREE
+    if fa.size == 0:
+        return 0.0
+    return float(np.count_nonzero(fa != fb) / fa.size)
+
+
+def success(accumulated: np.ndarray, room_id: np.ndarray) -> float:
+    """Share of the ground-truth room pixels known FREE in the accumulated map (1.0 without rooms)."""
+    rooms = np.asarray(room_id) >= 0
+    n = int(rooms.sum())
+    if n == 0:
+        return 1.0
+    return float(np.count_nonzero(rooms & (np.asarray(accumulated) == FREE)) / n)
+
+
+def episode_metrics(result, world, final_map: np.ndarray | None = None) -> dict:
+    """R1, R2, M1, M2, M3 and success of one :class:`~boxmap.explore.episode.EpisodeResult`.
+
+    ``final_map`` is the method's map estimate (BoxMap: the rendered graph); default: the accumulated map.
+    """
+    acc = result.final_grid
+    if acc is None:
+        raise ValueError("the episode result has no final_grid")
+    fm = acc if final_map is None else final_map
+    return {
+        "steps": int(result.steps),
+        "updates": int(result.updates),
+        "memory_bytes": int(result.memory_bytes),
+        "ssim": tsdf_ssim(fm, world.occupancy),
+        "hamming": hamming(fm, world.occupancy),
+        "success": success(acc, world.room_id),
+    }

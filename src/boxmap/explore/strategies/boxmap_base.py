@@ -1,0 +1,308 @@
+"""The topological strategies (paper §V.B): BoxMap Greedy (C1), BoxMap RH (C2) and Hybrid (C5).
+
+At each measurement :meth:`TopoStrategy.decide`:
+
+1. builds the network input at the robot cell: channel 0 is the rendering of Ĝ_{t-1}
+   (:meth:`boxmap.graph.topo.TopoGraph.render`) cropped at the robot (``input_mode="graph"``: BoxMap), or
+   the accumulated occupancy map before this scan (``input_mode="occupancy"``: Hybrid C5); channel 1 is
+   the scan's local map; free +1, occupied -1, unknown 0;
+2. predicts the crop's rooms and doors and merges them into Ĝ^topo (world frame; door check on the
+   accumulated map, which includes this scan);
+3. builds Ĝ^nav (:func:`boxmap.graph.nav.build_nav`, room positions ``c + alpha (d - c)``) and orders the
+   unvisited rooms: ``planner="greedy"`` by nav distance (C1), ``"rh"`` by the exact shortest tour over all
+   unvisited rooms (Held-Karp, C2; first room of the tour first);
+4. turns the first room into a goal cell reachable on the accumulated map (robot inflation,
+   :func:`boxmap.plan.dijkstra_costs`): the one nearest to the room position among the cells inside the
+   room's boxes; when none is reachable yet, a cell in the last reachable door on the Ĝ^nav path to the
+   room that leads to an unvisited room (the measurement there shows what is behind it), else the reachable
+   frontier cell nearest to the position; cells within ``revisit_px`` of a past measurement never count,
+   a door is approached once, the frontier fallback ``max_frontier_tries`` times per room. Otherwise the
+   room is unreachable now and the next one is tried (:meth:`TopoStrategy._goal_cell`).
+
+A room (a group of boxes joined without door) is *visited* when each of its boxes is: a box is visited
+when a measurement was taken with the robot inside it, or, once another box of its room is, when
+``seen_share`` of it is known free on the accumulated map (one look along an L-shaped room may show the
+other arm, or not). The goal of a partly visited room is in its unvisited boxes. A room whose options are
+all spent (cells near past measurements, doors and frontier approaches already tried) is abandoned. The
+strategy stops (``done``) when no unvisited room remains, ``unreachable`` when only unreachable ones do,
+``exhausted`` when only abandoned ones do.
+
+The predictor is anything with ``predict(inputs [2, S, S], pose_rc) -> CropPrediction``
+(:mod:`boxmap.graph.predictors`); ``predictor="oracle"`` uses the ground-truth boxes of each crop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from boxmap.explore.episode import Decision, EpisodeState
+from boxmap.explore.strategies.tours import BIG, best_tour
+from boxmap.graph.nav import build_nav
+from boxmap.graph.topo import TopoGraph, box_cells, iou_np, point_in_box
+from boxmap.plan import dijkstra_costs, frontier_cells, traversable_mask
+from boxmap.world.grid import CROP_SIZE, FREE, crop_centered, occupancy_to_channel
+
+
+@dataclass
+class TopoStrategy:
+    predictor: object = None
+    """``predict(inputs, pose_rc) -> CropPrediction``, or ``"oracle"`` (ground truth)."""
+    planner: str = "greedy"
+    input_mode: str = "graph"
+    alpha: float = 0.5
+    """Room position between the room centroid (0) and its entry door (1)."""
+    max_frontier_tries: int = 2
+    revisit_px: float = 2.0
+    max_exact: int = 12
+    seen_share: float = 0.8
+    """A box of an entered multi-box room counts visited once this share of it is known free."""
+    topo_kwargs: dict = field(default_factory=dict)
+    memory: str = "graph"
+    """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
+    name: str = "greedy"
+
+    def __post_init__(self) -> None:
+        if self.planner not in ("greedy", "rh"):
+            raise ValueError(f"planner must be 'greedy' or 'rh', got {self.planner!r}")
+        if self.input_mode not in ("graph", "occupancy"):
+            raise ValueError(f"input_mode must be 'graph' or 'occupancy', got {self.input_mode!r}")
+        self._pred = None
+
+    # --- episode hooks ---------------------------------------------------------------------------------
+    def reset(self, world, rng) -> None:
+        if self.predictor is None:
+            raise ValueError(f"strategy {self.name}: no predictor (pass a model predictor or 'oracle')")
+        if isinstance(self.predictor, str):
+            if self.predictor != "oracle":
+                raise ValueError(f"unknown predictor {self.predictor!r}")
+            from boxmap.graph.predictors import OraclePredictor
+
+            self._pred = OraclePredictor(world)
+        else:
+            self._pred = self.predictor
+        self.world = world
+        self.topo = TopoGraph(tuple(world.occupancy.shape), **self.topo_kwargs)
+        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8)
+        self._abandoned: list[np.ndarray] = []
+        self._tries: list[tuple[np.ndarray, str]] = []
+        self._grid_bytes = int(world.occupancy.size)
+
+    def memory_bytes(self) -> int:
+        return self._grid_bytes if self.memory == "grid" else self.topo.memory_bytes
+
+    def map_estimate(self) -> np.ndarray:
+        """The final map this method can reconstruct: the rendering of Ĝ^topo."""
+        return self.topo.render()
+
+    # --- the step --------------------------------------------------------------------------------------
+    def model_input(self, state: EpisodeState) -> np.ndarray:
+        pose = state.robot.cell
+        base = self.topo.render() if self.input_mode == "graph" else self._prev_grid
+        ch0 = occupancy_to_channel(crop_centered(base, pose, CROP_SIZE))
+        ch1 = occupancy_to_channel(crop_centered(state.last_local, pose, CROP_SIZE))
+        return np.stack([ch0, ch1]).astype(np.float32)
+
+    def boxes_visited(self, boxes: list[np.ndarray], poses, grid: np.ndarray | None = None) -> list[bool]:
+        """Per box of one room: measured from inside it, or (the room entered) seen for ``seen_share``."""
+        inside = [any(point_in_box((c + 0.5, r + 0.5), b) for (r, c) in poses) for b in boxes]
+        if not any(inside) or grid is None or self.seen_share >= 1:
+            return inside
+        out = []
+        for b, v in zip(boxes, inside, strict=True):
+            if not v:
+                cells = grid[box_cells(b, grid.shape)]
+                v = cells.size > 0 and float((cells == FREE).mean()) >= self.seen_share
+            out.append(bool(v))
+        return out
+
+    def _is_abandoned(self, boxes) -> bool:
+        if not self._abandoned:
+            return False
+        ab = np.array(self._abandoned)
+        return any((iou_np(b, ab)[0] >= 0.5).any() for b in boxes)
+
+    def decide(self, state: EpisodeState) -> Decision:
+        pose = state.robot.cell
+        inputs = self.model_input(state)
+        pred = self._pred.predict(inputs, pose)
+        self.topo.update(pred, pose, check_map=state.map.grid)
+        self._prev_grid = state.map.grid.copy()
+        uv = (pose[1] + 0.5, pose[0] + 0.5)
+        nav = build_nav(self.topo, uv, alpha=self.alpha)
+        box_seen = {}
+        for grp in nav.groups:
+            flags = self.boxes_visited([self.topo.rooms[k].box for k in grp], state.visited, state.map.grid)
+            box_seen.update(zip(grp, flags, strict=True))
+        # what is left of each room: its boxes not visited yet
+        left = [[k for k in grp if not box_seen[k]] for grp in nav.groups]
+        boxes_of = [[self.topo.rooms[k].box for k in ks] for ks in left]
+        visited = [not ks for ks in left]
+        cand = [g for g in range(len(nav.groups)) if not visited[g] and not self._is_abandoned(boxes_of[g])]
+        info = self._info(inputs, pred, pose, nav, visited)
+        if not cand:
+            n_ab = sum(1 for g in range(len(nav.groups)) if not visited[g])
+            return Decision(None, "exhausted" if n_ab else "done", info=info)
+        mask = traversable_mask(
+            state.map.grid, unknown_traversable=state.config.unknown_traversable,
+            inflation_px=state.inflation_px, release_rc=(pose,),
+        )
+        mask[pose] = True
+        costs = dijkstra_costs(mask, pose)
+        targets = {g: nav.group_target(g, left[g]) for g in cand}
+        past = np.array(state.visited, dtype=float).reshape(-1, 2)
+        visited_groups = {g for g in range(len(nav.groups)) if visited[g]}
+        unreachable = False
+        reach_cost = self._reach_costs(cand, boxes_of, costs)
+        while cand:
+            g = self._first(cand, targets, nav, uv, reach_cost)
+            box, _ = targets[g]
+            goal, how = self._goal_cell(nav, box, boxes_of[g], costs, past, state.map.grid, visited_groups)
+            if goal is None:
+                if how == "measured":  # only places already measured from: one more changes nothing
+                    self._abandoned.extend(boxes_of[g])
+                else:
+                    unreachable = True
+                cand.remove(g)
+                continue
+            if how == "frontier":  # counted per room (its first box stands for it)
+                self._tries.append((boxes_of[g][0], how))
+            elif how == "door":
+                self._tries.append((self._door_goal, how))
+            info.update(goal_room=g, goal_box=box, target=nav.pos[("box", box)],
+                        door=self._door_pos(nav, box), goal_kind=how)
+            cands = [nav.pos[("box", targets[c][0])][::-1] for c in targets]
+            return Decision(goal, candidates=cands, info=info)
+        return Decision(None, "unreachable" if unreachable else "exhausted", info=info)
+
+    @staticmethod
+    def _reach_costs(cand, boxes_of, costs: np.ndarray) -> dict[int, float]:
+        """Per candidate room: the path length on the accumulated map to its nearest reachable cell (inf)."""
+        out = {}
+        for g in cand:
+            m = np.full(costs.shape, np.inf)
+            for b in boxes_of[g]:
+                sl = box_cells(b, costs.shape)
+                m[sl] = costs[sl]
+            out[g] = float(m.min()) if m.size else np.inf
+        return out
+
+    def _first(self, cand, targets, nav, uv, reach_cost=None) -> int:
+        """The next room: nav distances (C1) or the first room of the best tour (C2). A room that Ĝ^nav
+        does not connect (a door the network missed) costs its path length on the accumulated map when
+        it can be reached there, else ``BIG`` plus its straight-line distance (tried last)."""
+        reach_cost = reach_cost or {}
+
+        def cost(g):
+            box, d = targets[g]
+            if np.isfinite(d):
+                return d
+            if np.isfinite(reach_cost.get(g, np.inf)):
+                return reach_cost[g]
+            p = nav.pos[("box", box)]
+            return BIG + float(np.hypot(p[0] - uv[0], p[1] - uv[1]))
+
+        if self.planner == "greedy" or len(cand) == 1:
+            return min(cand, key=lambda g: (cost(g), g))
+        boxes = [targets[g][0] for g in cand]
+        d = np.zeros((len(cand) + 1, len(cand) + 1))
+        d[0, 1:] = [cost(g) for g in cand]
+        d[1:, 0] = d[0, 1:]
+        d[1:, 1:] = nav.distance_matrix(boxes)
+        order, _ = best_tour(d, self.max_exact)
+        return cand[order[0] - 1]
+
+    def _goal_cell(self, nav, box: int, boxes, costs: np.ndarray, past: np.ndarray, grid: np.ndarray,
+                   visited_groups: set[int]):
+        """``(cell, kind)``: where to measure next for the unvisited ``boxes`` of a room (target: the position
+        of ``box`` on Ĝ^nav).
+
+        In order: the reachable cell inside the boxes nearest to the target (``"room"``); the reachable cell
+        in a door box on the Ĝ^nav path to the room that leads to a room not visited yet, the last such door
+        on the path first (``"door"``: the measurement there shows what lies behind it); the reachable
+        frontier cell (free, next to unknown) nearest to the target (``"frontier"``). Cells within
+        ``revisit_px`` of a past measurement are skipped, a door is approached once, the frontier fallback
+        ``max_frontier_tries`` times per room. ``(None, "measured")`` when only such spent options were
+        found, ``(None, "unreachable")`` when nothing is reachable.
+        """
+        h, w = costs.shape
+        reach = np.isfinite(costs)
+        fresh = np.ones((h, w), bool)
+        if len(past):
+            rr, cc = np.mgrid[0:h, 0:w]
+            for r, c in past:
+                fresh &= (rr - r) ** 2 + (cc - c) ** 2 > self.revisit_px**2
+        target = nav.pos[("box", box)]
+        tr, tc = float(target[1]) - 0.5, float(target[0]) - 0.5
+        spent = False
+
+        def nearest(mask):
+            nonlocal spent
+            ok = mask & reach
+            if not ok.any():
+                return None
+            if not (ok & fresh).any():
+                spent = True
+                return None
+            rr_, cc_ = np.nonzero(ok & fresh)
+            k = int(np.argmin((rr_ - tr) ** 2 + (cc_ - tc) ** 2))
+            return (int(rr_[k]), int(cc_[k]))
+
+        inside = np.zeros((h, w), bool)
+        for b in boxes:
+            inside[box_cells(b, (h, w))] = True
+        cell = nearest(inside)
+        if cell is not None:
+            return cell, "room"
+        for node in reversed(nav.path_from_robot(("box", box))):
+            if not (isinstance(node, tuple) and node[0] == "door"):
+                continue
+            door = self.topo.doors[node[1]]
+            if all(nav.group_of[r] in visited_groups for r in door.rooms):
+                continue  # both sides already visited: nothing new behind it
+            if self._n_tries([door.box], "door"):
+                spent = True
+                continue
+            m = np.zeros((h, w), bool)
+            db = door.box
+            m[box_cells((db[0] - 1, db[1] - 1, db[2] + 1, db[3] + 1), (h, w))] = True
+            cell = nearest(m)
+            if cell is not None:
+                self._door_goal = db
+                return cell, "door"
+        if self._n_tries(boxes, "frontier") >= self.max_frontier_tries:
+            return None, "measured"
+        cell = nearest(frontier_cells(grid))
+        if cell is not None:
+            return cell, "frontier"
+        return None, "measured" if spent else "unreachable"
+
+    def _n_tries(self, boxes, kind: str) -> int:
+        """How many ``kind`` goals were issued for this room ("frontier") or door ("door"), matched by IoU."""
+        prev = [b for b, k in self._tries if k == kind]
+        if not prev:
+            return 0
+        prev = np.array(prev)
+        return int(max((iou_np(b, prev)[0] >= 0.4).sum() for b in boxes))
+
+    def _door_pos(self, nav, box):
+        d = nav.nearest_door(box)
+        return nav.pos.get(("door", d)) if d is not None else None
+
+    def _info(self, inputs, pred, pose, nav, visited) -> dict:
+        """What the Fig. 4-like progression draws (the graph is copied: it changes at every step)."""
+        t = self.topo
+        return {
+            "kind": "topo",
+            "inputs": inputs,
+            "pred_rooms": np.asarray(pred.room_boxes, np.float32).copy(),
+            "pred_doors": np.asarray(pred.door_boxes, np.float32).copy(),
+            "rooms": {k: r.box.copy() for k, r in t.rooms.items()},
+            "doors": {k: (d.box.copy(), d.rooms, d.open) for k, d in t.doors.items()},
+            "groups": nav.groups,
+            "visited": visited,
+            "nav_pos": dict(nav.pos),
+            "nav_edges": list(nav.graph.edges()),
+            "render": t.render(),
+        }

@@ -1,0 +1,25 @@
+"""The TorchRL exploration environment."""
+
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from boxmap.explore.env import ExplorationEnv, StrategyPolicy
+from boxmap.explore.strategies import make_strategy
+from boxmap.world.generate import generate
+from boxmap.world.raster import rasterize
+
+
+def test_check_env_specs_and_strategy_policies():
+    env = ExplorationEnv([rasterize(generate(3, 4)), rasterize(generate(4, 4))], seed=0, max_actions=20)
+    check_env_specs(env, seed=0)
+    td = env.reset(set_state=False)
+    assert td["local_map"].shape == (2, 128, 128) and td["pose"].dtype == torch.int64
+    for name in ("frontier", "greedy_gt"):
+        env.set_seed(1)
+        roll = env.rollout(50, StrategyPolicy(env, make_strategy(name)))
+        assert bool(roll["next", "terminated"][-1])
+        assert float(-roll["next", "reward"].sum()) == env.steps
+        assert env.coverage > 0.9
+    # an unreachable goal costs the penalty and moves nothing
+    out = env.step(env.reset(set_state=False).set("action", torch.tensor([0, 0])))
+    assert float(out["next", "reward"]) == -env.unreachable_penalty and env.robot.cell != (0, 0)

@@ -1,0 +1,145 @@
+"""Graph strategies with the ground-truth ("oracle") predictor, tours, the oracle bound, C4 and C5."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from boxmap.explore.episode import run_episode
+from boxmap.explore.strategies import make_strategy
+from boxmap.explore.strategies.oracle import gtsp_tour
+from boxmap.explore.strategies.tours import greedy_tour, held_karp, tour_cost
+from boxmap.graph import build_nav
+from boxmap.graph.predictors import OraclePredictor
+from boxmap.graph.topo import TopoGraph
+from boxmap.world.generate import generate
+from boxmap.world.raster import rasterize
+
+
+@pytest.fixture(scope="module")
+def world():
+    return rasterize(generate(1_100_001, 5))
+
+
+def rooms_measured(world, res) -> set:
+    return {int(world.room_id[r, c]) for r, c in res.poses} - {-1}
+
+
+@pytest.fixture(scope="module")
+def runs(world):
+    return {s: run_episode(world, make_strategy(s), seed=3, keep_snapshots=False)
+            for s in ("greedy_gt", "rh_gt", "oracle")}
+
+
+@pytest.mark.parametrize("name", ["greedy_gt", "rh_gt", "oracle"])
+def test_visits_every_room(world, runs, name):
+    res = runs[name]
+    assert res.stop_reason == "done"
+    assert rooms_measured(world, res) == set(world.room_box_room.tolist())
+    assert res.updates == len(res.goals) + 1
+
+
+def test_oracle_is_a_lower_bound(runs):
+    assert runs["oracle"].steps <= runs["greedy_gt"].steps
+    assert runs["oracle"].steps <= runs["rh_gt"].steps
+
+
+def test_graph_memory_is_the_graph(world, runs):
+    assert runs["greedy_gt"].memory_bytes < world.occupancy.size / 10
+
+
+def test_rh_tour_is_no_longer_than_greedy_on_the_same_graph(world):
+    t = TopoGraph(world.occupancy.shape)
+    pose = (40, 50)
+    t.update(OraclePredictor(world).predict(None, pose), pose, check_map=world.occupancy)
+    nav = build_nav(t, (pose[1] + 0.5, pose[0] + 0.5))
+    targets = [nav.group_target(g)[0] for g in range(len(nav.groups))]
+    d = np.zeros((len(targets) + 1,) * 2)
+    dist = nav.dist_from_robot()
+    d[0, 1:] = [dist[("box", k)] for k in targets]
+    d[1:, 0] = d[0, 1:]
+    d[1:, 1:] = nav.distance_matrix(targets)
+    (_, c_greedy), (order, c_rh) = greedy_tour(d), held_karp(d)
+    assert c_rh <= c_greedy + 1e-9
+    assert np.isclose(tour_cost(d, order), c_rh)
+
+
+def test_held_karp_and_gtsp_are_exact():
+    rng = np.random.default_rng(0)
+    for n in (1, 3, 6):
+        pts = rng.uniform(0, 10, (n + 1, 2))
+        d = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+        brute = min(tour_cost(d, p) for p in itertools.permutations(range(1, n + 1)))
+        order, cost = held_karp(d)
+        assert np.isclose(cost, brute) and sorted(order) == list(range(1, n + 1))
+    # generalised: 3 groups of 2 candidates
+    pts = rng.uniform(0, 10, (6, 2))
+    labels = np.array([0, 0, 1, 1, 2, 2])
+    d = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    d0 = np.hypot(*(pts - 5.0).T)
+    brute = min(
+        d0[p[0]] + sum(d[a, b] for a, b in zip(p, p[1:], strict=False))
+        for perm in itertools.permutations(range(3))
+        for pick in itertools.product((0, 1), repeat=3)
+        for p in [[2 * g + pick[g] for g in perm]]
+    )
+    order, cost = gtsp_tour(d0, d, labels, 3)
+    assert np.isclose(cost, brute) and sorted(labels[order].tolist()) == [0, 1, 2]
+
+
+class BogusPredictor(OraclePredictor):
+    """Ground truth plus a room in the wall margin, which no free cell reaches."""
+
+    def predict(self, inputs, pose_rc):
+        p = super().predict(inputs, pose_rc)
+        from boxmap.graph.topo import world_to_crop
+
+        extra = np.clip(world_to_crop(np.array([[0.0, 0.0, 3.0, 3.0]]), pose_rc), 0, 1).astype(np.float32)
+        p.room_boxes = np.concatenate([p.room_boxes, extra])
+        p.room_scores = np.ones(len(p.room_boxes), np.float32)
+        return p
+
+
+def test_an_unreachable_predicted_room_does_not_trap_the_robot(world):
+    strat = make_strategy("greedy")
+    strat.predictor = BogusPredictor(world)
+    res = run_episode(world, strat, seed=3, keep_snapshots=False)
+    assert res.stop_reason in ("unreachable", "exhausted")
+    assert rooms_measured(world, res) == set(world.room_box_room.tolist())
+    assert res.updates < 15
+
+
+@pytest.mark.parametrize("name", ["frontier_nn", "hybrid"])
+def test_baselines_with_ground_truth_boxes_explore(world, name):
+    res = run_episode(world, make_strategy(name, predictor="oracle"), seed=3, keep_snapshots=True)
+    assert res.stop_reason in ("done", "exhausted")
+    assert res.coverage > 0.9
+    assert res.snapshots[0].info["inputs"].shape == (2, 128, 128)
+    if name == "hybrid":
+        assert res.memory_bytes == world.occupancy.size  # it keeps the geometric map
+
+
+def test_same_seed_same_episode(world):
+    a = run_episode(world, make_strategy("rh_gt"), seed=5, keep_snapshots=False)
+    b = run_episode(world, make_strategy("rh_gt"), seed=5, keep_snapshots=False)
+    assert a.to_json() | {"wall_s": 0} == b.to_json() | {"wall_s": 0}
+
+
+def test_cli_graph_strategy_and_missing_weights(tmp_path, capsys):
+    import json
+
+    from boxmap.cli import run
+    from boxmap.explore.__main__ import main
+    from boxmap.world.formats import write_plan
+
+    plan = tmp_path / "p.json"
+    write_plan(generate(0, 5), plan)
+    out = str(tmp_path / "r")
+    assert main(["--plan", str(plan), "--strategy", "greedy_gt", "--seed", "0", "--out", out]) == 0
+    ep = json.loads((tmp_path / "r" / "episode.json").read_text())
+    assert ep["strategy"] == "greedy_gt" and ep["stop_reason"] == "done"
+    assert (tmp_path / "r" / "progression.png").is_file()
+    rc = run(main, ["--plan", str(plan), "--strategy", "greedy", "--weights", str(tmp_path / "none.pt"),
+                    "--out", str(tmp_path / "r2")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "none.pt" in err[0]
