@@ -5,31 +5,9 @@ import numpy as np
 import pytest
 import torch
 
-from boxmap.data.selfpred import BoxMemory, RolloutModel, SelfPredictionCrops, render_memory
+from boxmap.data.selfpred import RolloutModel, SelfPredictionCrops
 from boxmap.data.stream import PlanSource
 from boxmap.model import BoxMapNet
-
-
-def test_memory_keeps_boxes_outside_the_crop_and_replaces_inside():
-    mem = BoxMemory((300, 300))
-    mem.update(np.array([[0.1, 0.1, 0.3, 0.3]]), np.zeros((0, 4)), (64, 64))  # world px 12.8..38.4
-    np.testing.assert_allclose(mem.rooms, [[12.8, 12.8, 38.4, 38.4]])
-    mem.update(np.array([[0.5, 0.5, 0.6, 0.6]]), np.zeros((0, 4)), (200, 200))  # far away: both kept
-    assert len(mem.rooms) == 2
-    mem.update(np.array([[0.2, 0.2, 0.4, 0.4]]), np.array([[0.3, 0.3, 0.35, 0.35]]), (64, 64))
-    assert len(mem.rooms) == 2 and len(mem.doors) == 1  # the first box was replaced, the far one kept
-    assert mem.covered[10, 10] and not mem.covered[250, 10]
-
-
-def test_render_codes():
-    mem = BoxMemory((200, 200))
-    mem.update(np.array([[0.25, 0.25, 0.5, 0.5]]), np.zeros((0, 4)), (64, 64))
-    ch0 = render_memory(mem, (64, 64))
-    assert set(np.unique(ch0)) == {-1.0, 1.0}
-    assert ch0[40, 40] == 1.0 and ch0[10, 10] == -1.0
-    assert (ch0 == 1).sum() == 32 * 32
-    far = render_memory(mem, (180, 180))
-    assert (far[100:, 100:] == 0).all()  # never predicted there: unknown
 
 
 def tiny_weights(path, seed=0):

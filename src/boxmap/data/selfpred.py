@@ -2,13 +2,11 @@
 
 Along a frontier-exploration episode the model is rolled out: at each measurement it sees
 ``[render(G_{t-1}) cropped at p_t, scan_t]``, predicts rooms and doors in the crop, and its graph is updated
-in the world frame (:class:`BoxMemory`: boxes predicted in this crop replace the ones that lay inside it,
-boxes outside it are kept). Each sample carries that input with the ground truth of the crop, so the
-fine-tuned model learns to correct its own mistakes carried over from the previous step.
-
-Rendering (:func:`render_memory`): a pixel is free (+1) inside a remembered room or door box, occupied (-1)
-elsewhere within the area the model has predicted for so far, unknown (0) beyond it — the same codes as the
-occupancy channel of pre-training.
+in the world frame with :class:`boxmap.graph.topo.TopoGraph`, exactly as the BoxMap strategies do when they
+explore (so the fine-tuned model sees at training time the inputs it will see at run time). Each sample
+carries that input with the ground truth of the crop, so the model learns to correct its own mistakes
+carried over from the previous step. The graph renders as an occupancy map (free in boxes and open doors,
+occupied on the ring around them, unknown elsewhere), the codes of pre-training's channel 0.
 
 Refresh: rollouts must come from the model being trained, not the one it started from, or it would learn
 to fix errors it no longer makes. The training process writes its current weights to ``weights_path``
@@ -29,55 +27,8 @@ import torch
 
 from boxmap.data.crops import CropMaker
 from boxmap.data.stream import ExplorationCrops
-from boxmap.world.grid import CROP_SIZE
-
-
-class BoxMemory:
-    """World-frame room and door boxes (continuous pixels of the plan grid) and the area predicted so far."""
-
-    def __init__(self, shape: tuple[int, int]):
-        self.rooms = np.zeros((0, 4))
-        self.doors = np.zeros((0, 4))
-        self.covered = np.zeros(shape, dtype=bool)
-
-    @staticmethod
-    def _window(pose_rc, size: int) -> np.ndarray:
-        r0, c0 = pose_rc[0] - size // 2, pose_rc[1] - size // 2
-        return np.array([c0, r0, c0 + size, r0 + size], dtype=np.float64)
-
-    def update(self, room_boxes: np.ndarray, door_boxes: np.ndarray, pose_rc, size: int = CROP_SIZE) -> None:
-        """Replace what lay inside the crop at ``pose_rc`` by the crop's prediction (normalised boxes)."""
-        win = self._window(pose_rc, size)
-
-        def inside(b):
-            if len(b) == 0:
-                return np.zeros(0, bool)
-            cx, cy = (b[:, 0] + b[:, 2]) / 2, (b[:, 1] + b[:, 3]) / 2
-            return (cx >= win[0]) & (cx < win[2]) & (cy >= win[1]) & (cy < win[3])
-
-        def to_world(b):
-            return np.asarray(b, dtype=np.float64).reshape(-1, 4) * size + win[[0, 1, 0, 1]]
-
-        self.rooms = np.concatenate([self.rooms[~inside(self.rooms)], to_world(room_boxes)])
-        self.doors = np.concatenate([self.doors[~inside(self.doors)], to_world(door_boxes)])
-        h, w = self.covered.shape
-        r0, c0 = int(win[1]), int(win[0])
-        self.covered[max(r0, 0) : max(min(r0 + size, h), 0), max(c0, 0) : max(min(c0 + size, w), 0)] = True
-
-
-def render_memory(mem: BoxMemory, pose_rc, size: int = CROP_SIZE) -> np.ndarray:
-    """Channel 0 ``float32 [size, size]``: +1 inside boxes, -1 elsewhere in the covered area, 0 beyond."""
-    from boxmap.world.grid import crop_centered
-
-    win = BoxMemory._window(pose_rc, size)
-    out = np.where(crop_centered(mem.covered, pose_rc, size, fill=False), -1.0, 0.0).astype(np.float32)
-    for b in np.concatenate([mem.rooms, mem.doors]):
-        u0, v0, u1, v1 = b - win[[0, 1, 0, 1]]
-        # pixel j is inside when u0 <= j + 0.5 < u1
-        c0, c1 = int(np.ceil(u0 - 0.5)), int(np.ceil(u1 - 0.5))
-        r0, r1 = int(np.ceil(v0 - 0.5)), int(np.ceil(v1 - 0.5))
-        out[max(r0, 0) : max(min(r1, size), 0), max(c0, 0) : max(min(c1, size), 0)] = 1.0
-    return out
+from boxmap.graph.topo import TopoGraph
+from boxmap.world.grid import CROP_SIZE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
 class RolloutModel:
@@ -115,14 +66,15 @@ def selfpred_samples(
     world = rasterize(plan)
     maker = CropMaker(world, gamma_px=gamma_px)
     predictor = model.refresh()
-    mem = BoxMemory(world.occupancy.shape)
+    topo = TopoGraph(tuple(world.occupancy.shape))
     samples: list[dict] = []
 
     def grab(prev, local, pose):
-        ch0 = render_memory(mem, pose) if samples else np.zeros((CROP_SIZE, CROP_SIZE), np.float32)
+        ch0 = occupancy_to_channel(crop_centered(topo.render(), pose, CROP_SIZE))
         s = maker.sample(None, local, pose, plan_id, ch0=ch0)
         pred = predictor.predict(s["input"])[0]
-        mem.update(pred.room_boxes, pred.door_boxes, pose)
+        # the graph checks its doors on what has been measured, this scan included (as when exploring)
+        topo.update(pred, pose, check_map=np.where(local != UNKNOWN, local, prev))
         samples.append(s)
 
     run_episode(
