@@ -86,7 +86,33 @@ def train(cfg: DictConfig) -> dict[str, float]:
         trainer.test(module, datamodule=datamodule)
         metrics.update({k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1})
     metrics["global_step"] = float(trainer.global_step)
+    if cfg.get("explore_table") and trainer.is_global_zero:
+        table = exploration_table(module, cfg.explore_table, run_dir / "explore")
+        print("\nexploration with the model just trained (R1 steps, R2 updates; lower is better):\n" + table)
     return metrics
+
+
+def exploration_table(module, tcfg, out: Path) -> str:
+    """A short evaluation (``boxmap.evaluate``) with ``module``'s net; returns its Table-I markdown."""
+    import copy
+
+    from boxmap.evaluate import evaluate_plans, load_plans
+    from boxmap.graph.predictors import ModelPredictor
+    from boxmap.predict import Predictor
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # batch-1 inference: more threads only contend
+    try:
+        net = copy.deepcopy(module.net).cpu().eval()
+        predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px))
+        plans = load_plans(None, int(tcfg.get("n_plans", 3)), int(tcfg.get("n_rooms", 5)))
+        evaluate_plans(
+            plans, list(tcfg.get("strategies", ["greedy", "frontier", "oracle"])), int(tcfg.get("n_starts", 1)),
+            predictor, out=out, progress=True, figures=True,
+        )
+    finally:
+        torch.set_num_threads(threads)
+    return (out / "table.md").read_text()
 
 
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
