@@ -37,9 +37,13 @@ def test_fixed_length_and_reproducible():
     assert len(a) == 6 and a == b
 
 
+def _as_is(x):
+    return x
+
+
 def test_workers_share_no_sample_and_cover_the_single_process_pass():
     single = sorted(key(s) for s in small_stream(epochs=1))
-    loader = DataLoader(small_stream(epochs=1), batch_size=None, num_workers=2, collate_fn=lambda x: x)
+    loader = DataLoader(small_stream(epochs=1), batch_size=None, num_workers=2, collate_fn=_as_is)
     multi = [key(s) for s in loader]
     assert len(multi) == len(set(multi))  # no duplicates across workers
     assert sorted(multi) == single

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import lightning.pytorch as pl
 from torch.utils.data import DataLoader
 
@@ -92,6 +94,9 @@ class BoxMapDataModule(pl.LightningDataModule):
         ds = self.dataset(split)
         if split == "train" and self.trainer is not None and hasattr(ds, "set_epoch"):
             ds.set_epoch(self.trainer.global_step)  # a resumed run draws fresh episodes
+        # fork where it is the platform's default: torchrl's import switches the global start method to
+        # spawn, which would make every worker re-import torch
+        ctx = "fork" if workers > 0 and sys.platform.startswith("linux") else None
         return DataLoader(
             ds,
             batch_size=self.batch_size,
@@ -99,6 +104,7 @@ class BoxMapDataModule(pl.LightningDataModule):
             collate_fn=collate,
             persistent_workers=False,
             pin_memory=False,
+            multiprocessing_context=ctx,
         )
 
     def train_dataloader(self) -> DataLoader:
