@@ -31,31 +31,44 @@ class FrontierStrategy:
 
     def decide(self, state: EpisodeState) -> Decision:
         grid = state.map.grid
-        pose = state.robot.cell
         frontiers = find_frontiers(grid, min_size=self.min_frontier)
         if not frontiers:
             return Decision(None, "done")
-        cands = [f.centroid for f in frontiers]
-        mask = traversable_mask(
-            grid,
-            unknown_traversable=state.config.unknown_traversable,
-            inflation_px=state.inflation_px,
-            release_rc=(pose,),
-        )
-        costs = dijkstra_costs(mask, pose)
+        pose = state.robot.cell
         rewards = frontier_rewards(grid, frontiers, pose, lam=self.lam, radius_px=self.sensor_radius_px)
-        visited = np.array(state.visited, dtype=float).reshape(-1, 2)
-        n_unreachable = 0
-        for k in np.argsort(-rewards, kind="stable"):
-            goal = _reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
-            if goal is None:
-                n_unreachable += 1
-                continue
-            if len(visited) and np.hypot(*(visited - np.array(goal)).T).min() <= self.revisit_px:
-                continue
-            return Decision(goal, candidates=cands, info={"reward": float(rewards[k])})
-        # frontiers remain, but none can be reached, or only ones already measured from
-        return Decision(None, "unreachable" if n_unreachable else "exhausted", candidates=cands)
+        return choose_frontier(state, frontiers, rewards, self.revisit_px)
+
+
+def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit_px: float,
+                    info: dict | None = None) -> Decision:
+    """The reachable frontier with the highest reward, skipping goals already measured from.
+
+    Reachability is on the accumulated map with the episode's inflation (one Dijkstra from the robot);
+    a frontier whose preferred cell is unreachable goes to its nearest reachable cell. With none left the
+    reason is ``unreachable`` (some could not be reached) or ``exhausted`` (only measured-from goals).
+    """
+    grid, pose = state.map.grid, state.robot.cell
+    info = dict(info or {})
+    cands = [f.centroid for f in frontiers]
+    mask = traversable_mask(
+        grid,
+        unknown_traversable=state.config.unknown_traversable,
+        inflation_px=state.inflation_px,
+        release_rc=(pose,),
+    )
+    costs = dijkstra_costs(mask, pose)
+    visited = np.array(state.visited, dtype=float).reshape(-1, 2)
+    n_unreachable = 0
+    for k in np.argsort(-np.asarray(rewards), kind="stable"):
+        goal = _reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
+        if goal is None:
+            n_unreachable += 1
+            continue
+        if len(visited) and np.hypot(*(visited - np.array(goal)).T).min() <= revisit_px:
+            continue
+        info.update(reward=float(rewards[k]), frontier=int(k))
+        return Decision(goal, candidates=cands, info=info)
+    return Decision(None, "unreachable" if n_unreachable else "exhausted", candidates=cands, info=info)
 
 
 def _reachable_cell(cells: np.ndarray, preferred, costs: np.ndarray):

@@ -25,9 +25,9 @@ import cv2
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
-from boxmap.explore.strategies.frontier import _reachable_cell
+from boxmap.explore.strategies.frontier import choose_frontier
 from boxmap.graph.topo import box_cells, crop_to_world
-from boxmap.plan import dijkstra_costs, find_frontiers, traversable_mask
+from boxmap.plan import find_frontiers
 from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
@@ -114,21 +114,10 @@ class FrontierNNStrategy:
             gain = gain[keep]
         if not frontiers:
             return Decision(None, "done", info=info)
-        cands = [f.centroid for f in frontiers]
-        mask = traversable_mask(grid, unknown_traversable=state.config.unknown_traversable,
-                                inflation_px=state.inflation_px, release_rc=(pose,))
-        costs = dijkstra_costs(mask, pose)
         dist = np.array([np.hypot(f.goal[0] - pose[0], f.goal[1] - pose[1]) for f in frontiers])
         rewards = self.lam * gain - dist
-        visited = np.array(state.visited, dtype=float).reshape(-1, 2)
-        n_unreachable = 0
-        for k in np.argsort(-rewards, kind="stable"):
-            goal = _reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
-            if goal is None:
-                n_unreachable += 1
-                continue
-            if len(visited) and np.hypot(*(visited - np.array(goal)).T).min() <= self.revisit_px:
-                continue
-            info.update(reward=float(rewards[k]), gain=float(gain[k]))
-            return Decision(goal, candidates=cands, info=info)
-        return Decision(None, "unreachable" if n_unreachable else "exhausted", candidates=cands, info=info)
+        d = choose_frontier(state, frontiers, rewards, self.revisit_px, info)
+        if d.goal is not None:
+            d.info["gain"] = float(gain[d.info["frontier"]])
+        return d
+
