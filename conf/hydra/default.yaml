@@ -6,3 +6,18 @@ sweep:
   subdir: ${hydra.job.num}
 job:
   chdir: false
+help:
+  app_name: boxmap.train
+  header: |
+    python -m boxmap.train [group=option ...] [key=value ...]: train BoxMapNet (Hydra + Lightning).
+
+    Examples:
+      python -m boxmap.train experiment=main                      # the README's main job
+      python -m boxmap.train experiment=smoke                     # 30 steps: checkpoint + TensorBoard
+      python -m boxmap.train experiment=smoke ckpt_path=last      # resume (runs/train/<run_name>/checkpoints)
+      python -m boxmap.train experiment=pretrain loss=paper       # the paper's label-free objective
+      python -m boxmap.train experiment=finetune model.pretrained=PATH
+      python -m boxmap.train -m hparams_search=boxmap_optuna      # Optuna sweep (sweeps/README.md)
+  footer: |
+    Runs write to runs/train/<run_name>/ (checkpoints/, tb/); `tensorboard --logdir runs/train`.
+    Use --cfg job to print the composed config.
