@@ -40,10 +40,10 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
-import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
 from boxmap.data.augment import random_dihedral
+from boxmap.data.stream import shard_index
 from boxmap.errors import FormatError
 
 FORMAT = "boxmap-shards"
@@ -277,16 +277,6 @@ def verify_checksums(folder: str | Path, manifest: dict | None = None) -> int:
     return len(manifest["shards"])
 
 
-def _shard_index() -> tuple[int, int]:
-    """(global worker index, number of global workers) over DDP ranks and DataLoader workers."""
-    info = get_worker_info()
-    wid, nw = (info.id, info.num_workers) if info is not None else (0, 1)
-    rank, world = 0, 1
-    if torch.distributed.is_available() and torch.distributed.is_initialized():
-        rank, world = torch.distributed.get_rank(), torch.distributed.get_world_size()
-    return rank * nw + wid, world * nw
-
-
 class ShardDataset(IterableDataset):
     """Streams a folder written by ``python -m data_pipeline.build`` as ``ExplorationCrops`` samples.
 
@@ -393,7 +383,7 @@ class ShardDataset(IterableDataset):
                 yield int(starts[k] + i), samples[int(i)]
 
     def __iter__(self) -> Iterator[dict]:
-        me, n = _shard_index()
+        me, n = shard_index()
         limit = None
         if self.length is not None:
             limit = self.length // n + (1 if me < self.length % n else 0)

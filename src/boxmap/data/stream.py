@@ -26,6 +26,16 @@ SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100
 """Disjoint generator-seed ranges of the splits."""
 
 
+def shard_index() -> tuple[int, int]:
+    """(global worker index, number of global workers) over DDP ranks and DataLoader workers."""
+    info = get_worker_info()
+    wid, nw = (info.id, info.num_workers) if info is not None else (0, 1)
+    rank, world = 0, 1
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        rank, world = torch.distributed.get_rank(), torch.distributed.get_world_size()
+    return rank * nw + wid, world * nw
+
+
 class PlanSource:
     """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder``."""
 
@@ -142,16 +152,8 @@ class ExplorationCrops(IterableDataset):
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
 
-    def _shard(self) -> tuple[int, int]:
-        info = get_worker_info()
-        wid, nw = (info.id, info.num_workers) if info is not None else (0, 1)
-        rank, world = 0, 1
-        if torch.distributed.is_available() and torch.distributed.is_initialized():
-            rank, world = torch.distributed.get_rank(), torch.distributed.get_world_size()
-        return rank * nw + wid, world * nw
-
     def __iter__(self) -> Iterator[dict]:
-        me, n_shards = self._shard()
+        me, n_shards = shard_index()
         limit = None
         if self.length is not None:  # a fixed set split over the shards
             limit = self.length // n_shards + (1 if me < self.length % n_shards else 0)

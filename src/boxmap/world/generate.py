@@ -272,34 +272,28 @@ def _containment_pairs(rects):
     return out
 
 
+def _find(parent: list[int], x: int) -> int:
+    """Union-find root of ``x`` with path halving."""
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
 def _connected(n, edges) -> bool:
     parent = list(range(n))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
     for a, b in edges:
-        parent[find(a)] = find(b)
-    return len({find(i) for i in range(n)}) == 1
+        parent[_find(parent, a)] = _find(parent, b)
+    return len({_find(parent, i) for i in range(n)}) == 1
 
 
 def _random_spanning_tree(rng, n, edges) -> set[tuple[int, int]]:
     """Kruskal's algorithm on random weights: a uniformly shuffled spanning tree."""
     parent = list(range(n))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
     tree = set()
     for k in rng.permutation(len(edges)):
         a, b = edges[k]
-        ra, rb = find(a), find(b)
+        ra, rb = _find(parent, a), _find(parent, b)
         if ra != rb:
             parent[ra] = rb
             tree.add(edges[k])
