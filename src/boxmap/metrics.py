@@ -15,7 +15,16 @@ from torch import Tensor
 from boxmap.boxes.ops import box_iou, upper_pairs
 from boxmap.boxes.tsdf import render_boxmap
 
-__all__ = ["match_count", "f1_scores", "room_f1", "door_f1", "tsdf_mae", "predicted_tsdf"]
+__all__ = [
+    "match_count",
+    "f1_scores",
+    "room_counts",
+    "door_counts",
+    "room_f1",
+    "door_f1",
+    "tsdf_mae",
+    "predicted_tsdf",
+]
 
 
 def match_count(pred: Tensor, gt: Tensor, iou_threshold: float = 0.5) -> int:
@@ -38,42 +47,52 @@ def f1_scores(tp: int, n_pred: int, n_gt: int) -> dict[str, float]:
     return {"precision": precision, "recall": recall, "f1": f1, "tp": tp, "fp": fp, "fn": fn}
 
 
+def _counts(preds: list[Tensor], targets: list[dict[str, Tensor]], key: str, iou_threshold: float):
+    """``(tp, n_pred, n_gt)`` summed over a batch of predicted boxes against ``targets[b][key]``."""
+    tp = n_pred = n_gt = 0
+    for pred, t in zip(preds, targets, strict=True):
+        tp += match_count(pred, t[key], iou_threshold)
+        n_pred += int(pred.shape[0])
+        n_gt += int(t[key].shape[0])
+    return tp, n_pred, n_gt
+
+
 @torch.no_grad()
+def room_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: float = 0.5):
+    """``(tp, n_pred, n_gt)`` of room boxes: predictions with ``sigmoid(pred_logits) >= exist_threshold``
+    against ``room_boxes``, matched one-to-one at IoU >= ``iou_threshold``, summed over the batch."""
+    keep = outputs["pred_logits"].sigmoid() >= exist_threshold
+    preds = [outputs["pred_boxes"][b][keep[b]] for b in range(len(targets))]
+    return _counts(preds, targets, "room_boxes", iou_threshold)
+
+
+@torch.no_grad()
+def door_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: float = 0.5):
+    """``(tp, n_pred, n_gt)`` of doors: the pairs ``i < j`` with ``sigmoid(door_logits) >= exist_threshold``
+    (masked by the adjacency) against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
+    boxes, probs = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
+    preds = [boxes[b][probs[b] >= exist_threshold] for b in range(len(targets))]
+    return _counts(preds, targets, "door_boxes", iou_threshold)
+
+
 def room_f1(
     outputs: Mapping[str, Tensor],
     targets: list[dict[str, Tensor]],
     iou_threshold: float = 0.5,
     exist_threshold: float = 0.5,
 ) -> dict[str, float]:
-    """Room-box F1 over a batch: predictions with ``sigmoid(pred_logits) >= exist_threshold`` against
-    ``room_boxes``, matched one-to-one at IoU >= ``iou_threshold``; counts summed over the batch."""
-    keep = outputs["pred_logits"].sigmoid() >= exist_threshold
-    tp = n_pred = n_gt = 0
-    for b, t in enumerate(targets):
-        pred = outputs["pred_boxes"][b][keep[b]]
-        tp += match_count(pred, t["room_boxes"], iou_threshold)
-        n_pred += int(pred.shape[0])
-        n_gt += int(t["room_boxes"].shape[0])
-    return f1_scores(tp, n_pred, n_gt)
+    """Room-box F1 over a batch (:func:`room_counts`)."""
+    return f1_scores(*room_counts(outputs, targets, iou_threshold, exist_threshold))
 
 
-@torch.no_grad()
 def door_f1(
     outputs: Mapping[str, Tensor],
     targets: list[dict[str, Tensor]],
     iou_threshold: float = 0.5,
     exist_threshold: float = 0.5,
 ) -> dict[str, float]:
-    """Door F1 over a batch: the pairs ``i < j`` with ``sigmoid(door_logits) >= exist_threshold`` (masked by
-    the adjacency) against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
-    boxes, probs = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
-    tp = n_pred = n_gt = 0
-    for b, t in enumerate(targets):
-        pred = boxes[b][probs[b] >= exist_threshold]
-        tp += match_count(pred, t["door_boxes"], iou_threshold)
-        n_pred += int(pred.shape[0])
-        n_gt += int(t["door_boxes"].shape[0])
-    return f1_scores(tp, n_pred, n_gt)
+    """Door F1 over a batch (:func:`door_counts`)."""
+    return f1_scores(*door_counts(outputs, targets, iou_threshold, exist_threshold))
 
 
 @torch.no_grad()

@@ -24,7 +24,7 @@ from torch import nn
 
 from boxmap.boxes.ops import upper_pairs
 from boxmap.lit.images import prediction_panel
-from boxmap.metrics import f1_scores, match_count, predicted_tsdf
+from boxmap.metrics import door_counts, f1_scores, predicted_tsdf, room_counts
 
 
 class BoxMapLitModule(pl.LightningModule):
@@ -157,22 +157,8 @@ class BoxMapLitModule(pl.LightningModule):
     @torch.no_grad()
     def _counts(self, out, batch) -> dict:
         """tp / predicted / ground-truth counts of rooms and doors, and the summed TSDF MAE."""
-        keep = out["pred_logits"].sigmoid() >= 0.5
-        dboxes, dprob = upper_pairs(out["door_boxes"]), upper_pairs(out["door_logits"]).sigmoid()
-        room, door = [0, 0, 0], [0, 0, 0]
-        for b, t in enumerate(batch["targets"]):
-            pr = out["pred_boxes"][b][keep[b]]
-            room = [
-                room[0] + match_count(pr, t["room_boxes"]),
-                room[1] + len(pr),
-                room[2] + len(t["room_boxes"]),
-            ]
-            pd = dboxes[b][dprob[b] >= 0.5]
-            door = [
-                door[0] + match_count(pd, t["door_boxes"]),
-                door[1] + len(pd),
-                door[2] + len(t["door_boxes"]),
-            ]
+        room = list(room_counts(out, batch["targets"]))
+        door = list(door_counts(out, batch["targets"]))
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px)
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
