@@ -51,7 +51,7 @@ def _explore_plan(k: int) -> tuple[dict, list[dict]]:
     samples: list[dict] = []
     for s in range(cfg["starts_per_plan"]):
         rng = np.random.default_rng([cfg["seed"], 0, k, s])  # ExplorationCrops: (seed, epoch, plan, start)
-        samples.extend(episode_samples(plan, k, rng, cfg["gamma_px"], cfg["explore"]))
+        samples.extend(episode_samples(plan, k, rng, cfg["gamma_px"], cfg["explore"], cfg["labels"]))
     info = {
         "plan_id": k, "seed": cfg["seed_start"] + k, "name": plan.name,
         "rooms": len(plan.rooms), "doors": len(plan.doors), "samples": len(samples),
@@ -98,6 +98,8 @@ def build(
     starts_per_plan: int = 1,
     gamma_px: float = 4.0,
     max_updates: int = 30,
+    min_observed: float = 0.05,
+    min_observed_door: float = 0.25,
     shard_size: int = 256,
     seed: int = 0,
     workers: int = 1,
@@ -122,6 +124,8 @@ def build(
         (shard_size > 0, f"--shard-size must be positive, got {shard_size}"),
         (workers > 0, f"--workers must be positive, got {workers}"),
         (seed >= 0, f"--seed must be >= 0, got {seed}"),
+        (0 <= min_observed <= 1, f"--min-observed must be in [0, 1], got {min_observed}"),
+        (0 <= min_observed_door <= 1, f"--min-observed-door must be in [0, 1], got {min_observed_door}"),
     ]
     for ok, msg in checks:
         if not ok:
@@ -133,10 +137,11 @@ def build(
     prepare_out(out, overwrite)
 
     explore = {"max_updates": int(max_updates)}
+    labels = {"min_observed": float(min_observed), "min_observed_door": float(min_observed_door)}
     cfg = {
         "plans": int(plans), "seed_start": first, "n_rooms": (lo, hi),
         "starts_per_plan": int(starts_per_plan), "gamma_px": float(gamma_px), "explore": explore,
-        "seed": int(seed),
+        "seed": int(seed), "labels": labels,
     }
     from tqdm import tqdm
 
@@ -178,12 +183,12 @@ def build(
             "seed": int(seed),
         },
         generator={"n_rooms": [lo, hi], "gamma_px": float(gamma_px), "starts_per_plan": int(starts_per_plan),
-                   "explore": asdict(ExploreConfig(**explore))},
+                   "explore": asdict(ExploreConfig(**explore)), "labels": labels},
         gamma_px=float(gamma_px),
         stream={  # ExplorationCrops(PlanSource(**source), ..., epochs=1) yields these samples in this order
             "source": {"n_plans": int(plans), "seed_start": first, "n_rooms": [lo, hi]},
             "starts_per_plan": int(starts_per_plan), "gamma_px": float(gamma_px), "seed": int(seed),
-            "explore": explore, "augment": False, "epochs": 1,
+            "explore": explore, "labels": labels, "augment": False, "epochs": 1,
         },
         plans=infos,
         command=command,
@@ -205,6 +210,9 @@ def parser():
     p.add_argument("--starts-per-plan", type=int, default=1, help="episodes per plan, each from a new start")
     p.add_argument("--gamma-px", type=float, default=4.0, help="TSDF truncation recorded for the targets")
     p.add_argument("--max-updates", type=int, default=30, help="map updates per episode (ExploreConfig)")
+    p.add_argument("--min-observed", type=float, default=0.05,
+                   help="room boxes are labels when this share of their pixels is measured (conf data.labels)")
+    p.add_argument("--min-observed-door", type=float, default=0.25, help="the same for door boxes")
     p.add_argument("--shard-size", type=int, default=256, help="samples per shard file")
     p.add_argument("--seed", type=int, default=0, help="ExplorationCrops seed of the start draws")
     p.add_argument("--workers", type=int, default=1, help="processes exploring plans in parallel")
@@ -220,6 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     m = build(
         args.out, split=args.split, plans=args.plans, n_rooms=tuple(args.rooms),
         starts_per_plan=args.starts_per_plan, gamma_px=args.gamma_px, max_updates=args.max_updates,
+        min_observed=args.min_observed, min_observed_door=args.min_observed_door,
         shard_size=args.shard_size, seed=args.seed, workers=args.workers, overwrite=args.overwrite,
         progress=not args.no_progress, command=command,
     )

@@ -15,10 +15,11 @@ net:
   num_decoder_layers: 2
   dim_feedforward: 256
   dropout: 0.0
-  num_queries: 8            # 12 learned slower: room F1 0.30 vs 0.48 at step 1500 (runs in the note)
+  num_queries: 10           # crops hold up to 10 room boxes (8 capped recall; 12 learned slower)
   decoder: detr
   query_init: spread
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
+  door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors (was 0.02-0.15: predicted doors 1.5-2x too large)
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true

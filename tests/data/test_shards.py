@@ -31,10 +31,13 @@ def key(s):
 
 
 def test_round_trip_is_exact(folders):
+    manifest = json.loads((folders[0] / MANIFEST).read_text())
+    assert manifest["stream"]["seed"] == 0
+    assert manifest["stream"]["labels"] == {"min_observed": 0.05, "min_observed_door": 0.25}
     stream = ExplorationCrops(PlanSource(n_plans=2, seed_start=SPLITS["val"][0], n_rooms=(3, 3)),
-                              gamma_px=4.0, seed=0, explore={"max_updates": 3}, epochs=1)
+                              gamma_px=4.0, seed=0, explore={"max_updates": 3}, epochs=1,
+                              labels=manifest["stream"]["labels"])
     ref = list(stream)
-    assert json.loads((folders[0] / MANIFEST).read_text())["stream"]["seed"] == 0
     for folder in folders:
         got = list(ShardDataset(folder, split="val"))
         assert len(got) == len(ref) > 0

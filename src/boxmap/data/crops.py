@@ -14,7 +14,11 @@ A sample (all tensors ``float32`` unless said otherwise)::
     pose        [2] int64  robot cell (row, col) in the plan's grid
     plan_id     int        index of the plan in its source (seed or file order)
 
-Boxes are kept when at least ``min_visible`` of their area (and 2 px of each side) lies inside the crop.
+Boxes are kept when at least ``min_visible`` of their area (and 2 px of each side) lies inside the crop,
+and, with ``min_observed`` (rooms) / ``min_observed_door`` (doors) > 0, when at least that share of their
+pixels inside the crop is known in the input (either channel): a room nobody has seen any of cannot be
+predicted from the input, so it is not a label (a room glimpsed through a door is). A door is kept only
+when its two rooms are.
 """
 
 from __future__ import annotations
@@ -30,11 +34,21 @@ SDF_CLIP_PX = 64.0
 class CropMaker:
     """Cuts samples out of one world; computes the plan's distance field once."""
 
-    def __init__(self, world: Raster, gamma_px: float = 4.0, size: int = CROP_SIZE, min_visible: float = 0.3):
+    def __init__(
+        self,
+        world: Raster,
+        gamma_px: float = 4.0,
+        size: int = CROP_SIZE,
+        min_visible: float = 0.3,
+        min_observed: float = 0.0,
+        min_observed_door: float = 0.0,
+    ):
         self.world = world
         self.gamma_px = float(gamma_px)
         self.size = int(size)
         self.min_visible = float(min_visible)
+        self.min_observed = float(min_observed)
+        self.min_observed_door = float(min_observed_door)
         self.sdf = signed_distance(world.occupancy, SDF_CLIP_PX)
 
     def crop_boxes(self, boxes_px: np.ndarray, pose_rc) -> tuple[np.ndarray, np.ndarray]:
@@ -50,17 +64,31 @@ class CropMaker:
         keep = (w >= 2) & (h >= 2) & (w * h >= self.min_visible * area)
         return (clipped / s).astype(np.float32), keep
 
+    @staticmethod
+    def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """Share of known pixels ``[N]`` inside each normalised crop box ``[N, 4]`` (``known bool [S, S]``);
+        a pixel counts when its centre lies in the box."""
+        s = known.shape[0]
+        integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+        px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+        x0, y0, x1, y1 = px.T
+        n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+        area = np.maximum((x1 - x0) * (y1 - y0), 1)
+        return n / area
+
     def sample(
         self, prev_map: np.ndarray | None, scan_map: np.ndarray, pose_rc, plan_id: int = 0, ch0=None
     ) -> dict:
         """One sample from the map before the measurement and the measurement's world-frame local map.
 
         ``ch0``, when given, is channel 0 itself (``float [S, S]``, e.g. the rendering of the model's
-        previous graph when fine-tuning) instead of the crop of ``prev_map``.
+        previous graph when fine-tuning) instead of the crop of ``prev_map``; what counts as observed for
+        ``min_observed`` is then still ``prev_map`` (when given) and the scan, never the prediction.
         """
         s = self.size
+        prev = occupancy_to_channel(crop_centered(prev_map, pose_rc, s)) if prev_map is not None else None
         if ch0 is None:
-            ch0 = occupancy_to_channel(crop_centered(prev_map, pose_rc, s))
+            ch0 = prev
         elif np.shape(ch0) != (s, s):
             raise ValueError(f"channel 0 must be [{s}, {s}], got {np.shape(ch0)}")
         ch1 = occupancy_to_channel(crop_centered(scan_map, pose_rc, s))
@@ -68,6 +96,12 @@ class CropMaker:
         w = self.world
         rb, rkeep = self.crop_boxes(w.room_boxes, pose_rc)
         db, dkeep = self.crop_boxes(w.door_boxes, pose_rc)
+        if self.min_observed > 0 or self.min_observed_door > 0:
+            known = ((prev if prev is not None else ch0) != 0) | (ch1 != 0)  # measured, not predicted
+            if self.min_observed > 0:
+                rkeep &= self.observed_fraction(rb, known) >= self.min_observed
+            if self.min_observed_door > 0:
+                dkeep &= self.observed_fraction(db, known) >= self.min_observed_door
         room_ids = w.room_box_room[rkeep]
         present = set(room_ids.tolist())
         dkeep &= np.array([a in present and b in present for a, b in w.door_rooms], dtype=bool).reshape(-1)

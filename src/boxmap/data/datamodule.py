@@ -19,6 +19,7 @@ class BoxMapDataModule(pl.LightningDataModule):
     plans: a folder of plan files to explore instead of generated plans (split by file order).
     seed: base of every random draw of the streams.
     explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides for the data episodes.
+    labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing the label boxes (``min_observed``...).
     train, val, test: per split ``n_plans``, and ``starts_per_plan``, ``augment``, ``length``.
     selfpred: fine-tuning: ``{"weights_path": file the trainer refreshes, "fallback_weights": pretrained
         weights}``; channel 0 of every split is then the model's own previous prediction
@@ -35,6 +36,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         plans: str | None = None,
         seed: int = 0,
         explore: dict | None = None,
+        labels: dict | None = None,
         train: dict | None = None,
         val: dict | None = None,
         test: dict | None = None,
@@ -49,6 +51,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.plans = plans
         self.seed = int(seed)
         self.explore = dict(explore or {})
+        self.labels = dict(labels or {})
         self.split_cfg = {"train": dict(train or {}), "val": dict(val or {}), "test": dict(test or {})}
         self.selfpred = dict(selfpred) if selfpred else None
 
@@ -84,6 +87,7 @@ class BoxMapDataModule(pl.LightningDataModule):
             augment=bool(cfg.pop("augment", False)),
             seed=self.seed + {"train": 0, "val": 1, "test": 2}[split],
             explore=self.explore,
+            labels=self.labels,
             **extra,
         )
         if cfg:

@@ -56,7 +56,13 @@ class RolloutModel:
 
 
 def selfpred_samples(
-    plan, plan_id: int, rng, gamma_px: float, model: RolloutModel, explore: dict | None = None
+    plan,
+    plan_id: int,
+    rng,
+    gamma_px: float,
+    model: RolloutModel,
+    explore: dict | None = None,
+    labels: dict | None = None,
 ):
     """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
     from boxmap.explore.episode import ExploreConfig, run_episode
@@ -64,14 +70,14 @@ def selfpred_samples(
     from boxmap.world.raster import rasterize
 
     world = rasterize(plan)
-    maker = CropMaker(world, gamma_px=gamma_px)
+    maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
     predictor = model.refresh()
     topo = TopoGraph(tuple(world.occupancy.shape))
     samples: list[dict] = []
 
     def grab(prev, local, pose):
         ch0 = occupancy_to_channel(crop_centered(topo.render(), pose, CROP_SIZE))
-        s = maker.sample(None, local, pose, plan_id, ch0=ch0)
+        s = maker.sample(prev, local, pose, plan_id, ch0=ch0)
         pred = predictor.predict(s["input"])[0]
         # the graph checks its doors on what has been measured, this scan included (as when exploring)
         topo.update(pred, pose, check_map=np.where(local != UNKNOWN, local, prev))
@@ -109,7 +115,7 @@ class SelfPredictionCrops(ExplorationCrops):
         self.model = RolloutModel(weights_path, fallback_weights, threshold)
 
     def episode(self, plan, k: int, rng) -> list[dict]:
-        return selfpred_samples(plan, k, rng, self.gamma_px, self.model, self.explore)
+        return selfpred_samples(plan, k, rng, self.gamma_px, self.model, self.explore, self.labels)
 
 
 class RolloutWeights(pl.Callback):

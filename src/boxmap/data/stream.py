@@ -82,15 +82,20 @@ class PlanSource:
 
 
 def episode_samples(
-    plan, plan_id: int, rng: np.random.Generator, gamma_px: float, explore: dict | None = None
+    plan,
+    plan_id: int,
+    rng: np.random.Generator,
+    gamma_px: float,
+    explore: dict | None = None,
+    labels: dict | None = None,
 ):
-    """All samples of one frontier episode from a random start on ``plan``."""
+    """All samples of one frontier episode from a random start on ``plan`` (``labels``: CropMaker kwargs)."""
     from boxmap.explore.episode import ExploreConfig, run_episode
     from boxmap.explore.strategies.frontier import FrontierStrategy
     from boxmap.world.raster import rasterize
 
     world = rasterize(plan)
-    maker = CropMaker(world, gamma_px=gamma_px)
+    maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
     samples: list[dict] = []
 
     def grab(prev, local, pose):
@@ -121,6 +126,8 @@ class ExplorationCrops(IterableDataset):
         augment: random 90-degree rotations and flips.
         seed: base of every random draw.
         explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides (e.g. ``max_updates``).
+        labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing which boxes are labels
+            (``min_visible``, ``min_observed``, ``min_observed_door``).
     """
 
     def __init__(
@@ -133,6 +140,7 @@ class ExplorationCrops(IterableDataset):
         augment: bool = False,
         seed: int = 0,
         explore: dict | None = None,
+        labels: dict | None = None,
     ):
         super().__init__()
         self.source = source if isinstance(source, PlanSource) else PlanSource(**source)
@@ -143,11 +151,12 @@ class ExplorationCrops(IterableDataset):
         self.augment = augment
         self.seed = int(seed)
         self.explore = dict(explore or {})
+        self.labels = dict(labels or {})
         self.epoch = 0
 
     def episode(self, plan, k: int, rng: np.random.Generator) -> list[dict]:
         """The samples of one episode on plan ``k`` (subclasses change how they are made)."""
-        return episode_samples(plan, k, rng, self.gamma_px, self.explore)
+        return episode_samples(plan, k, rng, self.gamma_px, self.explore, self.labels)
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)

@@ -38,7 +38,8 @@ class BoxMapLitModule(pl.LightningModule):
     name: a label for the size preset (logged as a hyper-parameter).
     net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
     pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
-        model); their net must have the same architecture.
+        model); their net must have the same architecture, but for the number of queries (the first
+        queries are copied, :func:`boxmap.model.load_weights`).
     """
 
     def __init__(
@@ -68,11 +69,12 @@ class BoxMapLitModule(pl.LightningModule):
         self._val_counts = None
         if pretrained:
             from boxmap.errors import BoxMapError
+            from boxmap.model import load_weights
             from boxmap.predict import load_net
 
             src, _ = load_net(pretrained)
             try:
-                self.net.load_state_dict(src.state_dict())
+                load_weights(self.net, src.state_dict())
             except RuntimeError as e:
                 raise BoxMapError(
                     f"{pretrained}: pretrained weights do not fit model={name} ({str(e).splitlines()[0]})"

@@ -11,7 +11,10 @@ from boxmap.model.backbone import Backbone
 from boxmap.model.heads import DoorHead, RoomHead
 from boxmap.model.transformer import PositionEmbeddingLearned, Transformer
 
-__all__ = ["BoxMapNet", "PRESETS", "build_boxmap_net", "count_parameters"]
+__all__ = ["BoxMapNet", "PRESETS", "build_boxmap_net", "count_parameters", "load_weights", "QUERY_PARAMS"]
+
+QUERY_PARAMS: tuple[str, ...] = ("query_embed.weight", "room_head.reference")
+"""Parameters with one row per query: :func:`load_weights` copies them across query counts."""
 
 PRESETS: dict[str, dict[str, Any]] = {
     # the paper's sizes (Sec. III-A): 32/64/128/256 backbone, 4 + 4 layers, M = 6 (five-room plans)
@@ -145,3 +148,26 @@ def build_boxmap_net(preset: str | None = "small", **overrides: Any) -> BoxMapNe
 def count_parameters(model: nn.Module, trainable_only: bool = True) -> int:
     """Number of (trainable) parameters."""
     return sum(p.numel() for p in model.parameters() if p.requires_grad or not trainable_only)
+
+
+def load_weights(net: nn.Module, state: dict[str, Tensor]) -> list[str]:
+    """Load ``state`` into ``net`` strictly, except that the per-query rows (:data:`QUERY_PARAMS`) may
+    differ in number: the first ``min(M_src, M)`` rows are copied, further queries keep their
+    initialisation (warm-starting a net with more queries). Returns the names resized that way.
+
+    Raises ``RuntimeError`` (as ``load_state_dict``) on missing/unexpected keys or other shape mismatches.
+    """
+    own = net.state_dict()
+    state = dict(state)
+    resized = []
+    for name in QUERY_PARAMS:
+        if name in state and name in own and state[name].shape != own[name].shape:
+            src, dst = state[name], own[name].clone()
+            if src.shape[1:] != dst.shape[1:]:
+                raise RuntimeError(f"size mismatch for {name}: {tuple(src.shape)} vs {tuple(dst.shape)}")
+            k = min(src.shape[0], dst.shape[0])
+            dst[:k] = src[:k]
+            state[name] = dst
+            resized.append(name)
+    net.load_state_dict(state)
+    return resized
