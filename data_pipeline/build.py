@@ -211,7 +211,7 @@ def parser():
     p.add_argument("--gamma-px", type=float, default=4.0, help="TSDF truncation recorded for the targets")
     p.add_argument("--max-updates", type=int, default=30, help="map updates per episode (ExploreConfig)")
     p.add_argument("--min-observed", type=float, default=0.05,
-                   help="room boxes are labels when this share of their pixels is measured (conf data.labels)")
+                   help="room boxes are labels when this share of their pixels is measured (data.labels)")
     p.add_argument("--min-observed-door", type=float, default=0.25, help="the same for door boxes")
     p.add_argument("--shard-size", type=int, default=256, help="samples per shard file")
     p.add_argument("--seed", type=int, default=0, help="ExplorationCrops seed of the start draws")

@@ -107,8 +107,13 @@ def exploration_table(module, tcfg, out: Path) -> str:
         predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px))
         plans = load_plans(None, int(tcfg.get("n_plans", 3)), int(tcfg.get("n_rooms", 5)))
         evaluate_plans(
-            plans, list(tcfg.get("strategies", ["greedy", "frontier", "oracle"])), int(tcfg.get("n_starts", 1)),
-            predictor, out=out, progress=True, figures=True,
+            plans,
+            list(tcfg.get("strategies", ["greedy", "frontier", "oracle"])),
+            int(tcfg.get("n_starts", 1)),
+            predictor,
+            out=out,
+            progress=True,
+            figures=True,
         )
     finally:
         torch.set_num_threads(threads)
