@@ -28,6 +28,7 @@ import torch
 from boxmap.data.crops import CropMaker
 from boxmap.data.stream import ExplorationCrops
 from boxmap.graph.topo import TopoGraph
+from boxmap.refine import refine_prediction
 from boxmap.world.grid import CROP_SIZE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
@@ -79,8 +80,10 @@ def selfpred_samples(
         ch0 = occupancy_to_channel(crop_centered(topo.render(), pose, CROP_SIZE))
         s = maker.sample(prev, local, pose, plan_id, ch0=ch0)
         pred = predictor.predict(s["input"])[0]
-        # the graph checks its doors on what has been measured, this scan included (as when exploring)
-        topo.update(pred, pose, check_map=np.where(local != UNKNOWN, local, prev))
+        # refined and checked on what has been measured, this scan included (as when exploring)
+        measured = np.where(local != UNKNOWN, local, prev)
+        pred = refine_prediction(pred, crop_centered(measured, pose, CROP_SIZE))
+        topo.update(pred, pose, check_map=measured)
         samples.append(s)
 
     run_episode(

@@ -435,51 +435,12 @@ class TopoGraph:
         return out or [b]
 
     def snap_box(self, box, check_map: np.ndarray) -> np.ndarray:
-        """Move each edge of ``box`` by at most ``snap_px`` onto an observed wall (step 1).
+        """Move each edge of ``box`` by at most ``snap_px`` onto an observed wall (step 1): the edge goes
+        where the cells just outside are OCCUPIED and those just inside FREE along at least
+        ``snap_min_share`` of its side (:func:`boxmap.refine.snap_box`, shared with crop refinement)."""
+        from boxmap.refine import snap_box
 
-        For the left edge at pixel boundary ``c`` the score is the share of the box's rows whose cell
-        ``c - 1`` is OCCUPIED and cell ``c`` FREE; the best boundary within ``snap_px`` wins when its score
-        reaches ``snap_min_share``, else the edge stays. The other edges likewise.
-        """
-        g = np.asarray(check_map)
-        h, w = g.shape
-        b = np.asarray(box, dtype=np.float64).copy()
-        occ, free = g == OCCUPIED, g == FREE
-        r0, r1 = int(np.ceil(b[1] - 0.5)), int(np.ceil(b[3] - 0.5))
-        c0, c1 = int(np.ceil(b[0] - 0.5)), int(np.ceil(b[2] - 0.5))
-        m = int(self.snap_px)
-
-        def best(edge, lo_in, hi_in, axis, outward):
-            # boundary positions k: the wall cell is k-1 (outward=-1) or k (outward=+1)
-            lo_in, hi_in = max(lo_in, 0), min(hi_in, h if axis == 0 else w)
-            if hi_in - lo_in < 2:
-                return None
-            n = hi_in - lo_in
-            top, score = None, self.snap_min_share
-            for k in range(int(round(edge)) - m, int(round(edge)) + m + 1):
-                wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
-                lim = w if axis == 0 else h
-                if not (0 <= wall < lim and 0 <= inner < lim):
-                    continue
-                if axis == 0:  # a vertical edge: look down the rows
-                    sc = np.count_nonzero(occ[lo_in:hi_in, wall] & free[lo_in:hi_in, inner]) / n
-                else:
-                    sc = np.count_nonzero(occ[wall, lo_in:hi_in] & free[inner, lo_in:hi_in]) / n
-                if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
-                    top, score = k, sc
-            return top
-
-        k = best(b[0], r0, r1, 0, -1)
-        b[0] = k if k is not None else b[0]
-        k = best(b[2], r0, r1, 0, +1)
-        b[2] = k if k is not None else b[2]
-        k = best(b[1], c0, c1, 1, -1)
-        b[1] = k if k is not None else b[1]
-        k = best(b[3], c0, c1, 1, +1)
-        b[3] = k if k is not None else b[3]
-        if b[2] - b[0] < self.min_side_px or b[3] - b[1] < self.min_side_px:
-            return np.asarray(box, dtype=np.float64)
-        return b
+        return snap_box(box, check_map, self.snap_px, self.snap_min_share, self.min_side_px)
 
     def contradicted(self, box, check_map: np.ndarray) -> bool:
         """Whether the known cells of ``box`` on ``check_map`` are mostly OCCUPIED (step 1)."""

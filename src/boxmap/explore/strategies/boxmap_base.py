@@ -6,8 +6,10 @@ At each measurement :meth:`TopoStrategy.decide`:
    (:meth:`boxmap.graph.topo.TopoGraph.render`) cropped at the robot (``input_mode="graph"``: BoxMap), or
    the accumulated occupancy map before this scan (``input_mode="occupancy"``: Hybrid C5); channel 1 is
    the scan's local map; free +1, occupied -1, unknown 0;
-2. predicts the crop's rooms and doors and merges them into Ĝ^topo (world frame; door check on the
-   accumulated map, which includes this scan);
+2. predicts the crop's rooms and doors, refines them on the measured crop (``refine``: room edges onto
+   measured walls, doors onto measured openings, :mod:`boxmap.refine`; never for the ground-truth
+   oracle) and merges them into Ĝ^topo (world frame; door check on the accumulated map, which includes
+   this scan);
 3. builds Ĝ^nav (:func:`boxmap.graph.nav.build_nav`, room positions ``c + alpha (d - c)``) and orders the
    unvisited rooms: ``planner="greedy"`` by nav distance (C1), ``"rh"`` by the exact shortest tour over all
    unvisited rooms (Held-Karp, C2; first room of the tour first);
@@ -59,6 +61,8 @@ class TopoStrategy:
     seen_share: float = 0.8
     """A box of an entered multi-box room counts visited once this share of it is known free."""
     topo_kwargs: dict = field(default_factory=dict)
+    refine: bool = True
+    """Snap the network's rooms and doors onto the measured map (:func:`boxmap.refine.refine_prediction`)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
     name: str = "greedy"
@@ -127,6 +131,10 @@ class TopoStrategy:
         pose = state.robot.cell
         inputs = self.model_input(state)
         pred = self._pred.predict(inputs, pose)
+        if self.refine and not isinstance(self.predictor, str):
+            from boxmap.refine import refine_prediction
+
+            pred = refine_prediction(pred, crop_centered(state.map.grid, pose, CROP_SIZE))
         self.topo.update(pred, pose, check_map=state.map.grid)
         self._prev_grid = state.map.grid.copy()
         uv = (pose[1] + 0.5, pose[0] + 0.5)

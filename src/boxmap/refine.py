@@ -1,0 +1,253 @@
+"""Snap predicted rooms and doors onto the walls the robot has measured (post-processing of one crop).
+
+The network sees the map at a 16-pixel feature stride, so its box edges land a pixel or three off the
+walls; a door is only 6-7 px wide and misses its ground truth at IoU 0.5 with a 2-px error. What has been
+measured pins both down exactly, so :func:`refine_prediction` moves every box edge, and every door, onto
+the evidence in the measured crop when there is some and leaves it where the network put it otherwise:
+
+* **room edges**: each of the four edges moves by up to ``max_shift`` px to where the pixel row (or column)
+  just outside is wall and the one just inside is free, counted over the edge's length on measured pixels
+  only; an edge moves only when the wall just outside covers at least ``min_wall`` of its length (doors
+  leave gaps) — an unmeasured edge stays put. Edges on the crop border stay (the room continues).
+* **doors**: the door of a room pair lies in the wall between the two (snapped) boxes; along that wall the
+  measured openings (every wall pixel across free) are the candidate doors, the one nearest the
+  network's door (within ``max_door_shift`` px) becomes the door box: the opening's length is the door's
+  side, centred on the wall (the generator's and the readers' convention, :mod:`boxmap.world.generate`).
+  A door whose wall is measured over its whole window without an opening is dropped (the map shows a wall
+  there); one without measurements stays as predicted.
+
+Measured maps are occupancy grids (:data:`~boxmap.world.grid.FREE`, ``OCCUPIED``, ``UNKNOWN``); crop
+boxes are normalised ``(x0, y0, x1, y1)`` over the crop, pixel boxes continuous (pixel ``i`` covers
+``[i, i + 1)``). :class:`boxmap.graph.topo.TopoGraph` snaps its world-frame boxes with the same
+:func:`snap_box`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from boxmap.predict import CropPrediction
+from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+
+__all__ = [
+    "measured_of_input",
+    "snap_box",
+    "snap_room_boxes",
+    "door_openings",
+    "snap_doors",
+    "refine_prediction",
+]
+
+
+def measured_of_input(inputs: np.ndarray) -> np.ndarray:
+    """The measured occupancy ``uint8 [S, S]`` of a pre-training input ``[2, S, S]`` (channels free +1,
+    occupied -1, unknown 0): the scan (channel 1) where it measured, the accumulated map (channel 0)
+    elsewhere."""
+    inputs = np.asarray(inputs)
+    if inputs.ndim != 3 or inputs.shape[0] != 2:
+        raise ValueError(f"inputs must be [2, S, S], got {inputs.shape}")
+    ch = np.where(inputs[1] != 0, inputs[1], inputs[0])
+    return np.where(ch > 0.5, FREE, np.where(ch < -0.5, OCCUPIED, UNKNOWN)).astype(np.uint8)
+
+
+def snap_box(
+    box, grid: np.ndarray, snap_px: int = 4, min_share: float = 0.5, min_side: float = 2.0
+) -> np.ndarray:
+    """``box`` (pixels ``(x0, y0, x1, y1)``) with each edge moved by at most ``snap_px`` onto a wall of
+    ``grid`` (occupancy codes).
+
+    For the left edge at pixel boundary ``k`` the score is the share of the box's rows (its corners left
+    out) whose cell ``k - 1`` is OCCUPIED and cell ``k`` FREE; the best boundary within ``snap_px`` wins
+    when its score reaches ``min_share`` (the nearest among equals), else the edge stays. The other edges
+    likewise. A box that would get thinner than ``min_side`` stays as it was.
+    """
+    g = np.asarray(grid)
+    h, w = g.shape
+    orig = np.asarray(box, dtype=np.float64)
+    b = orig.copy()
+    occ, free = g == OCCUPIED, g == FREE
+    m = int(snap_px)
+
+    def best(edge, lo, hi, axis, outward):
+        lim = w if axis == 0 else h
+        lo, hi = max(lo, 0), min(hi, h if axis == 0 else w)
+        if hi - lo < 2:
+            return None
+        o, f = (occ[lo:hi, :], free[lo:hi, :]) if axis == 0 else (occ[:, lo:hi].T, free[:, lo:hi].T)
+        top, score = None, min_share
+        for k in range(int(round(edge)) - m, int(round(edge)) + m + 1):
+            wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
+            if not (0 <= wall < lim and 0 <= inner < lim):
+                continue
+            sc = np.count_nonzero(o[:, wall] & f[:, inner]) / (hi - lo)
+            if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
+                top, score = k, sc
+        return top
+
+    for _ in range(2):  # a second pass sees the other edges where the first put them
+        for idx, axis, outward in ((0, 0, -1), (2, 0, 1), (1, 1, -1), (3, 1, 1)):
+            if axis == 0:  # a vertical edge: along the box's rows, its corners left out
+                lo, hi = int(np.ceil(b[1] - 0.5)) + 1, int(np.ceil(b[3] - 0.5)) - 1
+            else:
+                lo, hi = int(np.ceil(b[0] - 0.5)) + 1, int(np.ceil(b[2] - 0.5)) - 1
+            k = best(orig[idx], lo, hi, axis, outward)  # within snap_px of where the edge was
+            if k is not None:
+                b[idx] = k
+    if b[2] - b[0] < min_side or b[3] - b[1] < min_side:
+        return np.asarray(box, dtype=np.float64)
+    return b
+
+
+def snap_room_boxes(boxes: np.ndarray, measured: np.ndarray, **kw) -> np.ndarray:
+    """Normalised crop boxes ``[K, 4]`` snapped onto the walls of the measured crop (:func:`snap_box`)."""
+    s = measured.shape[0]
+    px = np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s
+    return (np.array([snap_box(b, measured, **kw) for b in px]).reshape(-1, 4) / s).astype(np.float32)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs ``[a, b)`` of True in a 1-D mask."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+
+
+def door_openings(
+    measured: np.ndarray, door_side: tuple[int, int] = (3, 12), max_wall: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every measured door opening of a map (any shape): ``(boxes float [N, 4]`` in pixels
+    ``(x0, y0, x1, y1)``, ``axis int [N]`` 0 for a vertical wall (the door leads left-right), 1 for a
+    horizontal one).
+
+    An opening is a run of ``door_side`` px along a straight wall ``1..max_wall`` px thick where the wall
+    pixels and the pixel on either side of the wall are measured free, closed at both ends by wall
+    (occupied across the whole thickness), with free space on both sides of the wall beside at least one
+    end (a wall between two rooms, not the end of a corridor). Its box is the square of the run's length
+    centred on the wall (the convention of the generator and the readers). Thicker walls win over
+    thinner readings of the same opening; openings closer than 1.5 px are one.
+    """
+    occ, free = measured == OCCUPIED, measured == FREE
+    cands = []
+    for axis in (0, 1):  # 0: vertical walls (columns c..c+t, runs along the rows), 1: horizontal
+        o, f = (occ, free) if axis == 0 else (occ.T, free.T)
+        s, w = o.shape  # along the wall, across it
+        for t in range(max_wall, 0, -1):
+            n = w - t - 1  # wall starts c = 1 .. w - t - 1
+            if n <= 0:
+                continue
+            wf = np.ones((s, n), bool)
+            wo = np.ones((s, n), bool)
+            for k in range(t):
+                wf &= f[:, 1 + k : 1 + k + n]
+                wo &= o[:, 1 + k : 1 + k + n]
+            side = f[:, 0:n] & f[:, 1 + t : 1 + t + n]  # free on both sides of the wall
+            wf &= side
+            for j in np.flatnonzero(wf.any(axis=0)):
+                c = j + 1
+                for a, b in _runs(wf[:, j]):
+                    if not (door_side[0] <= b - a <= door_side[1]) or a == 0 or b >= s:
+                        continue
+                    if not (wo[a - 1, j] and wo[b, j]) or not (side[a - 1, j] or side[b, j]):
+                        continue
+                    mid, half = c + t / 2, (b - a) / 2
+                    if axis == 0:
+                        cands.append(((mid - half, a, mid + half, b), axis))
+                    else:
+                        cands.append(((a, mid - half, b, mid + half), axis))
+    kept: list[np.ndarray] = []
+    axes: list[int] = []
+    for box, axis in cands:  # thickest first, per axis
+        box = np.asarray(box, dtype=np.float64)
+        c = (box[:2] + box[2:]) / 2
+        if all(np.abs(c - (k[:2] + k[2:]) / 2).max() >= 1.5 for k in kept):
+            kept.append(box)
+            axes.append(axis)
+    return np.asarray(kept, dtype=np.float64).reshape(-1, 4), np.asarray(axes, dtype=np.int64)
+
+
+def _box_at(boxes_px: np.ndarray, point: np.ndarray, tol: float = 6.0) -> int:
+    """Index of the box containing ``point`` (``(x, y)`` px) within ``tol``, the nearest one; -1 if none."""
+    if len(boxes_px) == 0:
+        return -1
+    dx = np.maximum(np.maximum(boxes_px[:, 0] - point[0], point[0] - boxes_px[:, 2]), 0)
+    dy = np.maximum(np.maximum(boxes_px[:, 1] - point[1], point[1] - boxes_px[:, 3]), 0)
+    d = np.maximum(dx, dy)
+    k = int(np.argmin(d))
+    return k if d[k] <= tol else -1
+
+
+def snap_doors(
+    room_boxes: np.ndarray,
+    door_boxes: np.ndarray,
+    door_rooms: np.ndarray,
+    door_scores: np.ndarray,
+    measured: np.ndarray,
+    max_door_shift: int = 6,
+    door_side: tuple[int, int] = (3, 12),
+    max_wall: int = 3,
+    min_known: float = 0.9,
+    keep_unmeasured: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The doors of a crop from its measured openings and the network's doors.
+
+    Every measured opening (:func:`door_openings`) with a room box on either side (within 1.5 px of the
+    points just across the wall, two different boxes) is a door of that pair, score 1 (it was measured).
+    A network door within ``max_door_shift`` px of an opening is that door; one with no opening near it
+    is dropped when ``min_known`` of its neighbourhood is measured (the map shows wall there) or when
+    ``keep_unmeasured`` is off, and kept as predicted otherwise. Returns ``(boxes [D, 4] normalised,
+    rooms [D, 2] into room_boxes, scores [D])``.
+    """
+    s = measured.shape[0]
+    rb = np.asarray(room_boxes, dtype=np.float64).reshape(-1, 4) * s
+    db = np.asarray(door_boxes, dtype=np.float64).reshape(-1, 4) * s
+    pairs = np.asarray(door_rooms, dtype=np.int64).reshape(-1, 2)
+    scores = np.asarray(door_scores, dtype=np.float64).reshape(-1)
+    known = measured != UNKNOWN
+    opens, axes = door_openings(measured, door_side, max_wall)
+    out_b, out_r, out_s = [], [], []
+    for box, axis in zip(opens, axes, strict=True):
+        c = (box[:2] + box[2:]) / 2
+        across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
+        off = (box[2] - box[0]) / 2 + 1.5  # just beyond the door square, into each room
+        i, j = _box_at(rb, c - across * off), _box_at(rb, c + across * off)
+        if i < 0 or j < 0 or i == j:
+            continue
+        out_b.append(box)
+        out_r.append(sorted((i, j)))
+        out_s.append(1.0)
+    centers = np.array([(b[:2] + b[2:]) / 2 for b in opens]).reshape(-1, 2)
+    for d in range(len(db)):
+        c = (db[d, :2] + db[d, 2:]) / 2
+        if len(centers) and np.abs(centers - c).max(axis=1).min() <= max_door_shift:
+            continue  # that opening is this door
+        grown = db[d] + np.array([-1, -1, 1, 1]) * max_door_shift
+        x0, y0, x1, y1 = (int(v) for v in np.clip(np.rint(grown), 0, s))
+        measured_here = x1 > x0 and y1 > y0 and known[y0:y1, x0:x1].mean() >= min_known
+        if measured_here or not keep_unmeasured:
+            continue
+        out_b.append(db[d])
+        out_r.append(sorted(pairs[d].tolist()))
+        out_s.append(float(scores[d]))
+    boxes = np.clip(np.asarray(out_b, dtype=np.float64).reshape(-1, 4) / s, 0.0, 1.0).astype(np.float32)
+    return boxes, np.asarray(out_r, dtype=np.int64).reshape(-1, 2), np.asarray(out_s, dtype=np.float32)
+
+
+def refine_prediction(pred: CropPrediction, measured: np.ndarray, **kw) -> CropPrediction:
+    """``pred`` with rooms snapped (:func:`snap_room_boxes`) and doors snapped or dropped
+    (:func:`snap_doors`) on the measured crop ``[S, S]``; keywords go to the two."""
+    measured = np.asarray(measured, dtype=np.float32)
+    if measured.ndim != 2 or measured.shape[0] != measured.shape[1]:
+        raise ValueError(f"measured map must be a square [S, S] crop, got {measured.shape}")
+    room_kw = {k: kw[k] for k in ("snap_px", "min_share", "min_side") if k in kw}
+    door_kw = {
+        k: kw[k]
+        for k in ("max_door_shift", "door_side", "max_wall", "min_known", "keep_unmeasured")
+        if k in kw
+    }
+    rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
+    doors, pairs, scores = snap_doors(
+        rooms, pred.door_boxes, pred.door_rooms, pred.door_scores, measured, **door_kw
+    )
+    return replace(pred, room_boxes=rooms, door_boxes=doors, door_rooms=pairs, door_scores=scores)

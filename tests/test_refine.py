@@ -1,0 +1,109 @@
+"""Refinement of crop predictions on the measured map: openings are doors, edges snap onto walls."""
+
+import numpy as np
+import pytest
+import torch
+
+from boxmap.boxes.ops import box_iou
+from boxmap.data.crops import CropMaker
+from boxmap.predict import CropPrediction
+from boxmap.refine import door_openings, measured_of_input, refine_prediction, snap_box
+from boxmap.world.generate import generate
+from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN, crop_centered, occupancy_to_channel
+from boxmap.world.raster import rasterize
+
+
+def iou(a, b):
+    a, b = np.asarray(a, float).reshape(-1, 4), np.asarray(b, float).reshape(-1, 4)
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros((len(a), len(b)))
+    return box_iou(torch.tensor(a), torch.tensor(b)).numpy()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_openings_are_exactly_the_doors_of_a_measured_plan(seed):
+    world = rasterize(generate(seed, 3 + seed % 6))
+    boxes, axes = door_openings(world.occupancy)
+    m = iou(boxes, world.door_boxes)
+    assert len(boxes) == len(world.door_boxes)
+    assert (m.max(axis=0) > 0.99).all()  # every door, to the pixel
+    assert set(axes.tolist()) <= {0, 1}
+
+
+def test_an_unmeasured_door_is_no_opening():
+    world = rasterize(generate(3, 5))
+    grid = world.occupancy.copy()
+    x0, y0, x1, y1 = np.rint(world.door_boxes[0]).astype(int)
+    grid[y0 - 2 : y1 + 2, x0 - 2 : x1 + 2] = UNKNOWN
+    boxes, _ = door_openings(grid)
+    assert len(boxes) == len(world.door_boxes) - 1
+    assert iou(boxes, world.door_boxes[:1]).max(initial=0) < 0.5
+
+
+def test_a_gap_at_a_corridor_end_is_no_door():
+    grid = np.full((40, 40), OCCUPIED, np.uint8)
+    grid[10:16, 5:35] = FREE  # a 6 px corridor: every column looks like a gap in a vertical wall
+    assert len(door_openings(grid)[0]) == 0
+
+
+def test_snap_box_moves_shifted_edges_back_onto_the_walls():
+    world = rasterize(generate(0, 4))
+    single = np.bincount(world.room_box_room) == 1  # a box of a multi-box room has an open side
+    boxes = world.room_boxes[single[world.room_box_room]]
+    assert len(boxes) >= 2
+    for box in boxes:
+        shifted = box + np.array([2, -3, -1, 3])
+        assert np.allclose(snap_box(shifted, world.occupancy, snap_px=4), box)
+        unknown = np.full_like(world.occupancy, UNKNOWN)
+        assert np.allclose(snap_box(shifted, unknown), shifted)  # nothing measured: nothing moves
+
+
+def _crop_case(seed=5, n_rooms=5):
+    world = rasterize(generate(seed, n_rooms))
+    pose = tuple(int(v) // 2 for v in world.occupancy.shape)
+    grid = crop_centered(world.occupancy, pose, 128)
+    maker = CropMaker(world)
+    rb, rkeep = maker.crop_boxes(world.room_boxes, pose)
+    db, dkeep = maker.crop_boxes(world.door_boxes, pose)
+    return world, grid, rb[rkeep], db[dkeep]
+
+
+def test_refine_puts_rooms_and_doors_on_the_measured_map():
+    world, grid, rooms, doors = _crop_case()
+    assert len(doors) >= 2
+    rng = np.random.default_rng(0)
+    noisy = np.clip(rooms + rng.uniform(-2.5, 2.5, rooms.shape) / 128, 0, 1).astype(np.float32)
+    # the network's doors: a few pixels off, paired with the first two rooms, plus one on a closed wall
+    x1, y0 = rooms[0][2], rooms[0][1]
+    wrong = np.array([[x1 - 4 / 128, y0 + 2 / 128, x1 + 3 / 128, y0 + 9 / 128]])
+    net_doors = np.concatenate([doors + 3 / 128, wrong]).astype(np.float32)
+    pred = CropPrediction(
+        room_boxes=noisy,
+        room_scores=np.full(len(noisy), 0.9, np.float32),
+        door_boxes=net_doors,
+        door_rooms=np.tile([0, 1], (len(net_doors), 1)),
+        door_scores=np.full(len(net_doors), 0.7, np.float32),
+    )
+    out = refine_prediction(pred, grid)
+    assert (iou(out.room_boxes, rooms).max(axis=1) > 0.9).all()
+    m = iou(out.door_boxes, doors)
+    assert (m.max(axis=0) > 0.99).all()  # every door snapped onto its opening
+    assert len(out.door_boxes) == len(doors)  # and the one on a closed wall dropped
+    assert (out.door_scores == 1.0).all()
+    # each door joins the two rooms on either side of it
+    for box, (i, j) in zip(out.door_boxes, out.door_rooms, strict=True):
+        assert i != j and iou(box, out.room_boxes[[i, j]]).max() > 0
+
+    unknown = refine_prediction(pred, np.full_like(grid, UNKNOWN))
+    assert np.allclose(unknown.room_boxes, noisy) and np.allclose(unknown.door_boxes, net_doors)
+    dropped = refine_prediction(pred, np.full_like(grid, UNKNOWN), keep_unmeasured=False)
+    assert len(dropped.door_boxes) == 0
+
+
+def test_measured_of_input_prefers_the_scan():
+    acc = np.array([[FREE, OCCUPIED, UNKNOWN, FREE]], np.uint8)
+    scan = np.array([[UNKNOWN, FREE, OCCUPIED, OCCUPIED]], np.uint8)
+    x = np.stack([occupancy_to_channel(acc), occupancy_to_channel(scan)])
+    assert measured_of_input(x).tolist() == [[FREE, FREE, OCCUPIED, OCCUPIED]]
+    with pytest.raises(ValueError, match=r"\[2, S, S\]"):
+        measured_of_input(np.zeros((3, 4, 4)))
