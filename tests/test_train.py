@@ -74,6 +74,14 @@ def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
     assert (run / "checkpoints" / "last.ckpt").is_file()
     events = list(run.rglob("events.out.tfevents.*"))
     assert events and sum(e.stat().st_size for e in events) > 1000
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for e in events:
+        acc = EventAccumulator(str(e.parent))
+        acc.Reload()
+        tags |= set(acc.Tags().get("scalars", []))
+    assert {"val/room_f1", "val/door_f1", "val/room_f1_refined", "val/door_f1_refined"} <= tags
     # a killed run resumes where it stopped: train on to 6
     m2 = train(cfg_for(tmp_path, *over[:1], "trainer.max_steps=6", *over[2:], "ckpt_path=last"))
     assert m2["global_step"] == 6

@@ -20,6 +20,7 @@ __all__ = [
     "f1_scores",
     "room_counts",
     "door_counts",
+    "prediction_counts",
     "room_f1",
     "door_f1",
     "tsdf_mae",
@@ -73,6 +74,17 @@ def door_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: f
     boxes, probs = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
     preds = [boxes[b][probs[b] >= exist_threshold] for b in range(len(targets))]
     return _counts(preds, targets, "door_boxes", iou_threshold)
+
+
+def prediction_counts(preds, targets: list[dict[str, Tensor]], iou_threshold: float = 0.5) -> dict:
+    """``{"room": (tp, n_pred, n_gt), "door": (...)}`` of :class:`boxmap.predict.CropPrediction` s (e.g.
+    refined ones, :mod:`boxmap.refine`) against the targets, matched as :func:`room_counts` does."""
+    out = {}
+    for kind in ("room", "door"):
+        key = f"{kind}_boxes"
+        boxes = [torch.as_tensor(np.asarray(getattr(p, key), dtype=np.float32).reshape(-1, 4)) for p in preds]
+        out[kind] = _counts(boxes, targets, key, iou_threshold)
+    return out
 
 
 def room_f1(

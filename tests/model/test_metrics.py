@@ -42,3 +42,20 @@ def test_predicted_tsdf_and_mae():
     assert hard.shape == (1, 16, 16) and hard.min() >= -1 and hard.max() <= 1
     assert tsdf_mae(hard, hard) == 0.0
     assert tsdf_mae(torch.zeros(2, 2), torch.ones(2, 2)) == 1.0
+
+
+def test_prediction_counts_of_crop_predictions():
+    import numpy as np
+
+    from boxmap.metrics import prediction_counts
+    from boxmap.predict import CropPrediction, outputs_to_predictions
+
+    gt = {
+        "room_boxes": torch.tensor([[0.1, 0.1, 0.4, 0.4], [0.1, 0.5, 0.4, 0.9]]),
+        "door_boxes": torch.tensor([[0.39, 0.2, 0.43, 0.24]]),
+    }
+    c = prediction_counts(outputs_to_predictions(_outputs()), [gt])
+    assert c == {"room": (1, 2, 2), "door": (1, 1, 1)}  # the same counts as room_f1 / door_f1
+    empty = CropPrediction(*(np.zeros((0, 4), np.float32),) * 2, np.zeros((0, 4), np.float32),
+                           np.zeros((0, 2), np.int64), np.zeros(0, np.float32))
+    assert prediction_counts([empty], [gt]) == {"room": (0, 0, 2), "door": (0, 0, 1)}

@@ -82,7 +82,8 @@ def selfpred_samples(
         pred = predictor.predict(s["input"])[0]
         # refined and checked on what has been measured, this scan included (as when exploring)
         measured = np.where(local != UNKNOWN, local, prev)
-        pred = refine_prediction(pred, crop_centered(measured, pose, CROP_SIZE))
+        s["measured"] = crop_centered(measured, pose, CROP_SIZE)  # channel 0 is not: refined metrics
+        pred = refine_prediction(pred, s["measured"])
         topo.update(pred, pose, check_map=measured)
         samples.append(s)
 

@@ -188,7 +188,8 @@ class ExplorationCrops(IterableDataset):
 
 
 def collate(samples: list[dict]) -> dict:
-    """Stack the images; keep the boxes per sample (their counts differ)."""
+    """Stack the images; keep the boxes per sample (their counts differ). An optional ``measured``
+    (``uint8 [S, S]`` occupancy crop, fine-tuning samples) is stacked too."""
     out = {
         "input": torch.from_numpy(np.stack([s["input"] for s in samples])),
         "tsdf": torch.from_numpy(np.stack([s["tsdf"] for s in samples])),
@@ -196,6 +197,8 @@ def collate(samples: list[dict]) -> dict:
         "pose": torch.from_numpy(np.stack([s["pose"] for s in samples])),
         "plan_id": torch.tensor([s["plan_id"] for s in samples], dtype=torch.int64),
     }
+    if all("measured" in s for s in samples):  # fine-tuning: the measured map, channel 0 is predicted
+        out["measured"] = torch.from_numpy(np.stack([s["measured"] for s in samples]))
     out["targets"] = [
         {
             k: torch.from_numpy(np.asarray(s[k]))

@@ -24,7 +24,7 @@ from torch import nn
 
 from boxmap.boxes.ops import upper_pairs
 from boxmap.lit.images import prediction_panel
-from boxmap.metrics import door_counts, f1_scores, predicted_tsdf, room_counts
+from boxmap.metrics import door_counts, f1_scores, predicted_tsdf, prediction_counts, room_counts
 
 
 class BoxMapLitModule(pl.LightningModule):
@@ -120,13 +120,14 @@ class BoxMapLitModule(pl.LightningModule):
         return loss
 
     def on_validation_epoch_start(self) -> None:
-        self._val_counts = {"room": [0, 0, 0], "door": [0, 0, 0], "mae": 0.0, "n": 0}
+        z = [0, 0, 0]
+        self._val_counts = {"room": z, "door": z, "room_refined": z, "door_refined": z, "mae": 0.0, "n": 0}
 
     def validation_step(self, batch, batch_idx):
         out, _ = self._losses(batch, "val")
-        c = self._counts(out, batch)
+        c = self._counts(out, batch, refined=True)
         acc = self._val_counts
-        for k in ("room", "door"):
+        for k in ("room", "door", "room_refined", "door_refined"):
             acc[k] = [a + b for a, b in zip(acc[k], c[k], strict=True)]
         acc["mae"] += c["mae"]
         acc["n"] += c["n"]
@@ -148,6 +149,13 @@ class BoxMapLitModule(pl.LightningModule):
             },
             prog_bar=True,
         )
+        # the same after refinement on the measured map (boxmap.refine; doors: measured openings only)
+        self.log_dict(
+            {
+                "val/room_f1_refined": f1_scores(*acc["room_refined"])["f1"],
+                "val/door_f1_refined": f1_scores(*acc["door_refined"])["f1"],
+            }
+        )
 
     def test_step(self, batch, batch_idx):
         return self.validation_step(batch, batch_idx)
@@ -157,14 +165,33 @@ class BoxMapLitModule(pl.LightningModule):
 
     # --- metrics and pictures ------------------------------------------------------------------------
     @torch.no_grad()
-    def _counts(self, out, batch) -> dict:
-        """tp / predicted / ground-truth counts of rooms and doors, and the summed TSDF MAE."""
+    def _counts(self, out, batch, refined: bool = False) -> dict:
+        """tp / predicted / ground-truth counts of rooms and doors, and the summed TSDF MAE; with
+        ``refined`` also those of the predictions refined on the measured map (``batch["measured"]``
+        when the data provide it, else the input's channels, exact in pre-training)."""
         room = list(room_counts(out, batch["targets"]))
         door = list(door_counts(out, batch["targets"]))
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px)
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
-        return {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        c = {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        if refined:
+            from boxmap.predict import outputs_to_predictions
+            from boxmap.refine import measured_of_input, refine_prediction
+
+            inputs = batch["input"].cpu().numpy()
+            measured = batch.get("measured")
+            preds = [
+                refine_prediction(
+                    p,
+                    measured[b].cpu().numpy() if measured is not None else measured_of_input(inputs[b]),
+                    keep_unmeasured=False,
+                )
+                for b, p in enumerate(outputs_to_predictions(out))
+            ]
+            rc = prediction_counts(preds, batch["targets"])
+            c["room_refined"], c["door_refined"] = list(rc["room"]), list(rc["door"])
+        return c
 
     @torch.no_grad()
     def _log_images(self, out, batch, stage: str, n: int = 4) -> None:
