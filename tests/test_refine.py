@@ -7,7 +7,14 @@ import torch
 from boxmap.boxes.ops import box_iou
 from boxmap.data.crops import CropMaker
 from boxmap.predict import CropPrediction
-from boxmap.refine import door_openings, measured_of_input, refine_prediction, snap_box
+from boxmap.refine import (
+    closed_rooms,
+    door_openings,
+    measured_of_input,
+    merge_closed_rooms,
+    refine_prediction,
+    snap_box,
+)
 from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN, crop_centered, occupancy_to_channel
 from boxmap.world.raster import rasterize
@@ -107,3 +114,25 @@ def test_measured_of_input_prefers_the_scan():
     assert measured_of_input(x).tolist() == [[FREE, FREE, OCCUPIED, OCCUPIED]]
     with pytest.raises(ValueError, match=r"\[2, S, S\]"):
         measured_of_input(np.zeros((3, 4, 4)))
+
+
+@pytest.mark.parametrize("seed", [0, 4, 9])
+def test_closed_rooms_are_the_rectangular_rooms_of_a_measured_plan(seed):
+    world = rasterize(generate(seed, 5))
+    grid = np.pad(world.occupancy, 1, constant_values=OCCUPIED)  # off the map's border
+    closed = closed_rooms(grid) - 1
+    single = np.bincount(world.room_box_room) == 1
+    rect = world.room_boxes[single[world.room_box_room]]
+    m = iou(closed, world.room_boxes)
+    assert len(closed) == len(rect) and (m.max(axis=1) > 0.999).all()  # exactly those, to the pixel
+    x0, y0, x1, y1 = rect[0].astype(int)
+    grid[y0 + 1 + (y1 - y0) // 2 :, x0 + 1 : x1 + 1] = UNKNOWN  # half the first one unseen: not whole
+    assert len(closed_rooms(grid)) < len(rect)
+
+
+def test_merge_closed_rooms_replaces_splits_and_keeps_the_rest():
+    boxes = np.array([[0.1, 0.1, 0.35, 0.5], [0.35, 0.1, 0.5, 0.5], [0.6, 0.6, 0.9, 0.9]])
+    closed = np.array([[0.1, 0.1, 0.5, 0.5], [0.6, 0.1, 0.9, 0.4]])
+    out, scores, index = merge_closed_rooms(boxes, np.array([0.8, 0.7, 0.9]), closed)
+    assert np.allclose(out, [[0.1, 0.1, 0.5, 0.5], [0.6, 0.6, 0.9, 0.9], [0.6, 0.1, 0.9, 0.4]])
+    assert np.allclose(scores, [1.0, 0.9, 1.0]) and index.tolist() == [0, -1, 1]

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import cv2
 import numpy as np
 
 from boxmap.predict import CropPrediction
@@ -234,10 +235,94 @@ def snap_doors(
     return boxes, np.asarray(out_r, dtype=np.int64).reshape(-1, 2), np.asarray(out_s, dtype=np.float32)
 
 
-def refine_prediction(pred: CropPrediction, measured: np.ndarray, **kw) -> CropPrediction:
+def closed_rooms(
+    measured: np.ndarray,
+    openings: np.ndarray | None = None,
+    min_fill: float = 0.9,
+    min_ring: float = 0.95,
+    min_area: int = 20,
+) -> np.ndarray:
+    """Rooms the robot has seen whole: boxes ``float [N, 4]`` in pixels.
+
+    With every door opening closed (:func:`door_openings`; its box made wall), each 4-connected
+    component of measured free space is a room's seen part. It is a whole rectangular room when it fills
+    ``min_fill`` of its bounding box, the ring of pixels around that box is measured (``min_ring`` of
+    it: walls and closed doors, no unknown it could go on into) and the box does not touch the map's
+    border; its bounding box is then the room box exactly (rooms are the free interiors, walls outside).
+    """
+    g = np.asarray(measured)
+    h, w = g.shape
+    if openings is None:
+        openings = door_openings(g)[0]
+    free = g == FREE
+    for b in np.asarray(openings, dtype=np.float64).reshape(-1, 4):
+        x0, y0 = int(np.floor(b[0] + 0.5)), int(np.floor(b[1] + 0.5))
+        x1, y1 = int(np.ceil(b[2] - 0.5)), int(np.ceil(b[3] - 0.5))
+        free[max(y0, 0) : y1, max(x0, 0) : x1] = False
+    n, _, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
+    known = g != UNKNOWN
+    out = []
+    for k in range(1, n):
+        x, y, bw, bh, area = (int(v) for v in stats[k])
+        if area < min_area or area < min_fill * bw * bh or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
+            continue
+        ring = np.concatenate(
+            [
+                known[y - 1, x : x + bw],
+                known[y + bh, x : x + bw],
+                known[y : y + bh, x - 1],
+                known[y : y + bh, x + bw],
+            ]
+        )
+        if ring.mean() >= min_ring:
+            out.append((x, y, x + bw, y + bh))
+    return np.asarray(out, dtype=np.float64).reshape(-1, 4)
+
+
+def merge_closed_rooms(
+    boxes: np.ndarray, scores: np.ndarray, closed: np.ndarray, min_iou: float = 0.2, min_inside: float = 0.7
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Normalised room boxes and scores with every closed room (:func:`closed_rooms`, normalised) in: it
+    replaces the network box that overlaps it most (IoU >= ``min_iou``), or joins as a new room; other
+    network boxes lying mostly inside it (``min_inside`` of their area) go (a split of a room the map
+    shows whole). Closed rooms score 1. Returns ``(boxes, scores, index)``: ``index [K]`` the new row of
+    each input box, -1 for those gone."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    scores = np.asarray(scores, dtype=np.float64).reshape(-1)
+    keep = np.ones(len(boxes), bool)
+    new_b, new_s = [], []
+    for c in np.asarray(closed, dtype=np.float64).reshape(-1, 4):
+        ix = np.clip(np.minimum(boxes[:, 2], c[2]) - np.maximum(boxes[:, 0], c[0]), 0, None)
+        iy = np.clip(np.minimum(boxes[:, 3], c[3]) - np.maximum(boxes[:, 1], c[1]), 0, None)
+        inter = ix * iy
+        area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+        iou = inter / np.maximum(area + (c[2] - c[0]) * (c[3] - c[1]) - inter, 1e-12)
+        inside = inter / np.maximum(area, 1e-12)
+        iou = np.where(keep, iou, -1.0)
+        if len(boxes) and iou.max() >= min_iou:
+            best = int(np.argmax(iou))
+            boxes[best], scores[best] = c, 1.0
+            drop = keep & (inside >= min_inside)
+            drop[best] = False
+            keep &= ~drop
+            keep[best] = True
+            boxes = boxes.copy()
+        else:
+            keep &= ~(inside >= min_inside)
+            new_b.append(c)
+            new_s.append(1.0)
+    out_b = np.concatenate([boxes[keep], np.asarray(new_b).reshape(-1, 4)])
+    out_s = np.concatenate([scores[keep], np.asarray(new_s)])
+    index = np.where(keep, np.cumsum(keep) - 1, -1)
+    return out_b.astype(np.float32), out_s.astype(np.float32), index.astype(np.int64)
+
+
+def refine_prediction(
+    pred: CropPrediction, measured: np.ndarray, whole_rooms: bool = True, **kw
+) -> CropPrediction:
     """``pred`` with rooms snapped (:func:`snap_room_boxes`) and doors snapped or dropped
     (:func:`snap_doors`) on the measured crop ``[S, S]``; keywords go to the two."""
-    measured = np.asarray(measured, dtype=np.float32)
+    measured = np.asarray(measured)
     if measured.ndim != 2 or measured.shape[0] != measured.shape[1]:
         raise ValueError(f"measured map must be a square [S, S] crop, got {measured.shape}")
     room_kw = {k: kw[k] for k in ("snap_px", "min_share", "min_side") if k in kw}
@@ -246,8 +331,26 @@ def refine_prediction(pred: CropPrediction, measured: np.ndarray, **kw) -> CropP
         for k in ("max_door_shift", "door_side", "max_wall", "min_known", "keep_unmeasured")
         if k in kw
     }
+    openings = door_openings(measured, door_kw.get("door_side", (3, 12)), door_kw.get("max_wall", 3))[0]
     rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
-    doors, pairs, scores = snap_doors(
-        rooms, pred.door_boxes, pred.door_rooms, pred.door_scores, measured, **door_kw
+    room_scores = np.asarray(pred.room_scores, dtype=np.float32)
+    net_doors = np.asarray(pred.door_boxes, dtype=np.float32).reshape(-1, 4)
+    net_pairs = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
+    net_scores = np.asarray(pred.door_scores, dtype=np.float32).reshape(-1)
+    if whole_rooms:
+        closed = closed_rooms(measured, openings) / measured.shape[0]
+        rooms, room_scores, index = merge_closed_rooms(rooms, room_scores, closed)
+        # the network's doors keep their pairs where both rooms are still there, with the new rows
+        if len(net_pairs):
+            net_pairs = index[net_pairs]
+            ok = (net_pairs >= 0).all(axis=1)
+            net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
+    doors, pairs, scores = snap_doors(rooms, net_doors, net_pairs, net_scores, measured, **door_kw)
+    return replace(
+        pred,
+        room_boxes=rooms,
+        room_scores=room_scores,
+        door_boxes=doors,
+        door_rooms=pairs,
+        door_scores=scores,
     )
-    return replace(pred, room_boxes=rooms, door_boxes=doors, door_rooms=pairs, door_scores=scores)
