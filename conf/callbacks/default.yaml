@@ -12,3 +12,10 @@ learning_rate_monitor:
 progress_bar:
   _target_: lightning.pytorch.callbacks.TQDMProgressBar
   refresh_rate: 10
+# a small exploration evaluation (validation plans) logged to TensorBoard: explore/table, explore/<strategy>/*
+exploration_eval:
+  _target_: boxmap.lit.callbacks.ExplorationEvalCallback
+  every_n_val: 4
+  n_plans: 2
+  n_starts: 1
+  strategies: [greedy, frontier]

@@ -28,3 +28,5 @@ data:
 callbacks:
   model_checkpoint:
     every_n_train_steps: 10
+  exploration_eval:
+    every_n_val: 2      # the second validation explores 2 plans: explore/table in TensorBoard
