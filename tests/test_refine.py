@@ -101,10 +101,10 @@ def test_refine_puts_rooms_and_doors_on_the_measured_map():
     for box, (i, j) in zip(out.door_boxes, out.door_rooms, strict=True):
         assert i != j and iou(box, out.room_boxes[[i, j]]).max() > 0
 
-    unknown = refine_prediction(pred, np.full_like(grid, UNKNOWN))
+    unknown = refine_prediction(pred, np.full_like(grid, UNKNOWN), keep_unmeasured=True)
     assert np.allclose(unknown.room_boxes, noisy) and np.allclose(unknown.door_boxes, net_doors)
-    dropped = refine_prediction(pred, np.full_like(grid, UNKNOWN), keep_unmeasured=False)
-    assert len(dropped.door_boxes) == 0
+    dropped = refine_prediction(pred, np.full_like(grid, UNKNOWN))  # the default: measured doors only
+    assert np.allclose(dropped.room_boxes, noisy) and len(dropped.door_boxes) == 0
 
 
 def test_measured_of_input_prefers_the_scan():

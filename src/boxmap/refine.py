@@ -1,25 +1,29 @@
-"""Snap predicted rooms and doors onto the walls the robot has measured (post-processing of one crop).
+"""Refine a crop prediction on what the robot has measured: doors from openings, rooms onto walls.
 
 The network sees the map at a 16-pixel feature stride, so its box edges land a pixel or three off the
-walls; a door is only 6-7 px wide and misses its ground truth at IoU 0.5 with a 2-px error. What has been
-measured pins both down exactly, so :func:`refine_prediction` moves every box edge, and every door, onto
-the evidence in the measured crop when there is some and leaves it where the network put it otherwise:
+walls, and a door is only 6-7 px wide: it misses its ground truth at IoU 0.5 with a 2-px error (the
+network's door F1 stayed near 0 while its room F1 rose). What has been measured pins both down, so
+:func:`refine_prediction` does, in this order:
 
-* **room edges**: each of the four edges moves by up to ``max_shift`` px to where the pixel row (or column)
-  just outside is wall and the one just inside is free, counted over the edge's length on measured pixels
-  only; an edge moves only when the wall just outside covers at least ``min_wall`` of its length (doors
-  leave gaps) — an unmeasured edge stays put. Edges on the crop border stay (the room continues).
-* **doors**: the door of a room pair lies in the wall between the two (snapped) boxes; along that wall the
-  measured openings (every wall pixel across free) are the candidate doors, the one nearest the
-  network's door (within ``max_door_shift`` px) becomes the door box: the opening's length is the door's
-  side, centred on the wall (the generator's and the readers' convention, :mod:`boxmap.world.generate`).
-  A door whose wall is measured over its whole window without an opening is dropped (the map shows a wall
-  there); one without measurements stays as predicted.
+1. **door openings** (:func:`door_openings`): runs of measured free pixels through a straight 1-3 px wall,
+   closed by wall at both ends, free on both sides. On a fully measured generated plan these are exactly
+   its doors, to the pixel, and nothing else (tested on every seed tried);
+2. **room edges** (:func:`snap_box`, shared with :class:`boxmap.graph.topo.TopoGraph`): each edge moves by
+   up to ``snap_px`` to where the cells just outside are wall and those just inside free along most of
+   its length; an edge without such evidence stays where the network put it;
+3. **rooms seen whole** (``whole_rooms``, :func:`closed_rooms`, :func:`merge_closed_rooms`): with the
+   openings shut, a component of measured free space that fills its bounding box, ringed by measured
+   cells, is a room whose box is known exactly; it replaces the network box overlapping it most (or joins
+   as a new room) and network boxes inside it go;
+4. **doors** (:func:`snap_doors`): every opening with room boxes on its two sides is the door of that pair
+   (score 1); a network door near an opening is that door; a network door with no opening near it is
+   dropped (``keep_unmeasured=False``, the default: in the validation crops such doors were false 212
+   times out of 212, and exploration took fewer steps without them), or kept where nothing near it has
+   been measured (``keep_unmeasured=True``).
 
 Measured maps are occupancy grids (:data:`~boxmap.world.grid.FREE`, ``OCCUPIED``, ``UNKNOWN``); crop
 boxes are normalised ``(x0, y0, x1, y1)`` over the crop, pixel boxes continuous (pixel ``i`` covers
-``[i, i + 1)``). :class:`boxmap.graph.topo.TopoGraph` snaps its world-frame boxes with the same
-:func:`snap_box`.
+``[i, i + 1)``).
 """
 
 from __future__ import annotations
@@ -189,15 +193,15 @@ def snap_doors(
     door_side: tuple[int, int] = (3, 12),
     max_wall: int = 3,
     min_known: float = 0.9,
-    keep_unmeasured: bool = True,
+    keep_unmeasured: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The doors of a crop from its measured openings and the network's doors.
 
     Every measured opening (:func:`door_openings`) with a room box on either side (within 1.5 px of the
     points just across the wall, two different boxes) is a door of that pair, score 1 (it was measured).
     A network door within ``max_door_shift`` px of an opening is that door; one with no opening near it
-    is dropped when ``min_known`` of its neighbourhood is measured (the map shows wall there) or when
-    ``keep_unmeasured`` is off, and kept as predicted otherwise. Returns ``(boxes [D, 4] normalised,
+    is dropped unless ``keep_unmeasured`` is on and less than ``min_known`` of its neighbourhood is
+    measured (then it stays as predicted: nothing contradicts it yet). Returns ``(boxes [D, 4] normalised,
     rooms [D, 2] into room_boxes, scores [D])``.
     """
     s = measured.shape[0]
@@ -320,8 +324,10 @@ def merge_closed_rooms(
 def refine_prediction(
     pred: CropPrediction, measured: np.ndarray, whole_rooms: bool = True, **kw
 ) -> CropPrediction:
-    """``pred`` with rooms snapped (:func:`snap_room_boxes`) and doors snapped or dropped
-    (:func:`snap_doors`) on the measured crop ``[S, S]``; keywords go to the two."""
+    """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-4 of the module
+    docstring. Keywords go to :func:`snap_box` (``snap_px``, ``min_share``, ``min_side``) and
+    :func:`snap_doors` (``max_door_shift``, ``door_side``, ``max_wall``, ``min_known``,
+    ``keep_unmeasured``)."""
     measured = np.asarray(measured)
     if measured.ndim != 2 or measured.shape[0] != measured.shape[1]:
         raise ValueError(f"measured map must be a square [S, S] crop, got {measured.shape}")

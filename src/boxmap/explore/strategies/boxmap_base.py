@@ -63,6 +63,8 @@ class TopoStrategy:
     topo_kwargs: dict = field(default_factory=dict)
     refine: bool = True
     """Snap the network's rooms and doors onto the measured map (:func:`boxmap.refine.refine_prediction`)."""
+    refine_kwargs: dict = field(default_factory=dict)
+    """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
     name: str = "greedy"
@@ -134,7 +136,8 @@ class TopoStrategy:
         if self.refine and not isinstance(self.predictor, str):
             from boxmap.refine import refine_prediction
 
-            pred = refine_prediction(pred, crop_centered(state.map.grid, pose, CROP_SIZE))
+            measured = crop_centered(state.map.grid, pose, CROP_SIZE)
+            pred = refine_prediction(pred, measured, **self.refine_kwargs)
         self.topo.update(pred, pose, check_map=state.map.grid)
         self._prev_grid = state.map.grid.copy()
         uv = (pose[1] + 0.5, pose[0] + 0.5)
