@@ -266,3 +266,27 @@ def test_hybrid_matched_terms_fade_to_the_floor():
     assert c.matched_factor(10_000) == 0.1
     assert "l2" not in c.active_terms(99) and "l2" in c.active_terms(100)
     assert BoxMapCriterion(mode="matched").matched_factor(10_000) == 1.0
+
+
+def test_aux_loss_trains_the_earlier_decoder_layers():
+    targets = [_target(p) for p in _plans()]
+    torch.manual_seed(0)
+    kw = dict(input_size=N, backbone_channels=(8, 8, 8, 8), d_model=16, nhead=2, num_encoder_layers=1,
+              num_decoder_layers=2, dim_feedforward=16, num_queries=4, dropout=0.0)
+    net = BoxMapNet(**kw, aux_outputs=True).train()
+    out = net(torch.randn(2, 2, N, N))
+    crit = BoxMapCriterion(mode="matched")
+    res = crit(out, targets)
+    # one aux layer: the room terms of layer 1, weighted as the final ones
+    l1, giou, ce = crit.matched_loss.room_terms(
+        out["aux_outputs"][0]["pred_logits"], out["aux_outputs"][0]["pred_boxes"], targets,
+        crit.matched_loss.matcher(out["aux_outputs"][0], targets),
+    )
+    torch.testing.assert_close(res["loss/match_aux"], 5 * l1 + 2 * giou + ce)
+    # the aux term alone reaches the first decoder layer's feed-forward
+    net.zero_grad()
+    res["loss/match_aux"].backward()
+    assert net.transformer.decoder[0].ffn.linear2.weight.grad.abs().sum() > 0
+    # without aux outputs the term is zero
+    out0 = BoxMapNet(**kw).train()(torch.randn(2, 2, N, N))
+    assert float(crit(out0, targets)["loss/match_aux"]) == 0.0

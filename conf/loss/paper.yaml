@@ -14,6 +14,7 @@ weights:
   match_door_l1: 5.0
   match_door_giou: 2.0
   match_door_ce: 1.0
+  match_aux: 1.0          # DETR auxiliary losses of the earlier decoder layers (room terms, weighted as above)
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true
 # door pairs are ~90% negatives: weight them down (DETR's eos_coef idea)

@@ -13,4 +13,5 @@ net:
   num_queries: 6
   decoder: paper
   query_init: random
+  aux_outputs: true         # DETR auxiliary decoding losses on decoder layers 1-3 (loss match_aux)
   door_max_offset: 0.0

@@ -18,6 +18,7 @@ net:
   num_queries: 10           # crops hold up to 10 room boxes (8 capped recall; 12 learned slower)
   decoder: detr
   query_init: spread
+  aux_outputs: true         # DETR auxiliary decoding losses on the earlier decoder layer(s) (loss match_aux)
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
   door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors (was 0.02-0.15: predicted doors 1.5-2x too large)
 optimizer:

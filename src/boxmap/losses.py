@@ -45,6 +45,7 @@ MATCHED_TERMS: tuple[str, ...] = (
     "match_door_l1",
     "match_door_giou",
     "match_door_ce",
+    "match_aux",
 )
 DEFAULT_WEIGHTS: dict[str, float] = {
     "l2": 1.0,
@@ -58,6 +59,7 @@ DEFAULT_WEIGHTS: dict[str, float] = {
     "match_door_l1": 5.0,
     "match_door_giou": 2.0,
     "match_door_ce": 1.0,
+    "match_aux": 1.0,
 }
 
 
@@ -170,16 +172,41 @@ class MatchedBoxLoss(nn.Module):
     the BCE over all pairs ``i < j`` on the *unmasked* logits ``door_logits_raw`` (the adjacency mask would
     stop the gradient where the predicted rooms do not touch yet), negatives weighted by ``door_neg_weight``.
 
-    ``forward(outputs, targets, indices=None) -> dict`` of the six terms; ``indices`` from the matcher
+    ``match_aux``: when the outputs carry ``aux_outputs`` (earlier decoder layers, DETR's auxiliary
+    decoding losses), the mean over those layers of ``w_l1 * l1 + w_giou * giou + w_ce * ce`` of their
+    rooms, each layer matched on its own (``aux_weights``, the criterion's room weights); 0 without.
+
+    ``forward(outputs, targets, indices=None) -> dict`` of the seven terms; ``indices`` from the matcher
     (computed when None).
     """
 
     def __init__(
-        self, matcher: HungarianMatcher | None = None, eos_coef: float = 1.0, door_neg_weight: float = 1.0
+        self,
+        matcher: HungarianMatcher | None = None,
+        eos_coef: float = 1.0,
+        door_neg_weight: float = 1.0,
+        aux_weights: tuple[float, float, float] = (5.0, 2.0, 1.0),
     ):
         super().__init__()
         self.matcher = matcher or HungarianMatcher()
         self.eos_coef, self.door_neg_weight = float(eos_coef), float(door_neg_weight)
+        self.aux_weights = tuple(float(v) for v in aux_weights)
+
+    def room_terms(self, logits: Tensor, boxes: Tensor, targets, indices) -> tuple[Tensor, Tensor, Tensor]:
+        """(L1, 1 - GIoU, existence BCE) of the matched rooms (see the class docstring)."""
+        dev = boxes.device
+        bi = torch.cat([torch.full_like(s, b) for b, (s, _) in enumerate(indices)]).to(dev)
+        si = torch.cat([s for s, _ in indices]).to(dev)
+        src = boxes[bi, si]
+        tgt = torch.cat([t["room_boxes"][j] for t, (_, j) in zip(targets, indices, strict=True)]).to(src)
+        n_boxes = max(tgt.shape[0], 1)
+        l1 = (src - tgt).abs().sum() / n_boxes
+        giou = (1 - torch.diagonal(generalized_box_iou(src, tgt))).sum() / n_boxes
+        cls_t = torch.zeros_like(logits)
+        cls_t[bi, si] = 1.0
+        cls_w = torch.where(cls_t > 0, torch.ones_like(cls_t), torch.full_like(cls_t, self.eos_coef))
+        ce = F.binary_cross_entropy_with_logits(logits, cls_t, weight=cls_w)
+        return l1, giou, ce
 
     def forward(
         self,
@@ -192,17 +219,15 @@ class MatchedBoxLoss(nn.Module):
         bsz, m = logits.shape
         if indices is None:
             indices = self.matcher(outputs, targets)
-        bi = torch.cat([torch.full_like(s, b) for b, (s, _) in enumerate(indices)]).to(dev)
-        si = torch.cat([s for s, _ in indices]).to(dev)
-        src = boxes[bi, si]
-        tgt = torch.cat([t["room_boxes"][j] for t, (_, j) in zip(targets, indices, strict=True)]).to(src)
-        n_boxes = max(tgt.shape[0], 1)
-        l1 = (src - tgt).abs().sum() / n_boxes
-        giou = (1 - torch.diagonal(generalized_box_iou(src, tgt))).sum() / n_boxes
-        cls_t = torch.zeros_like(logits)
-        cls_t[bi, si] = 1.0
-        cls_w = torch.where(cls_t > 0, torch.ones_like(cls_t), torch.full_like(cls_t, self.eos_coef))
-        ce = F.binary_cross_entropy_with_logits(logits, cls_t, weight=cls_w)
+        l1, giou, ce = self.room_terms(logits, boxes, targets, indices)
+        aux = boxes.sum() * 0
+        layers = outputs.get("aux_outputs") or []
+        for a in layers:
+            w1, wg, wc = self.aux_weights
+            a_l1, a_giou, a_ce = self.room_terms(
+                a["pred_logits"], a["pred_boxes"], targets, self.matcher(a, targets)
+            )
+            aux = aux + (w1 * a_l1 + wg * a_giou + wc * a_ce) / len(layers)
 
         # doors
         door_t = door_pair_targets(indices, targets)
@@ -214,7 +239,7 @@ class MatchedBoxLoss(nn.Module):
                 pb.append(torch.full((len(didx),), b, dtype=torch.long))
                 pi.append(pairs[:, 0])
                 pj.append(pairs[:, 1])
-                dboxes.append(t["door_boxes"][didx].to(src))
+                dboxes.append(t["door_boxes"][didx].to(boxes))
         iu = torch.triu_indices(m, m, offset=1, device=dev)
         if pb:
             pb_, pi_, pj_ = (torch.cat(x).to(dev) for x in (pb, pi, pj))
@@ -240,6 +265,7 @@ class MatchedBoxLoss(nn.Module):
             "match_door_l1": d_l1,
             "match_door_giou": d_giou,
             "match_door_ce": d_ce,
+            "match_aux": aux,
         }
 
 
@@ -302,7 +328,10 @@ class BoxMapCriterion(nn.Module):
         self.iou_loss = IoULoss()
         self.gate_loss = GateLoss()
         self.matched_loss = MatchedBoxLoss(
-            HungarianMatcher(cost_class, cost_bbox, cost_giou), eos_coef, door_neg_weight
+            HungarianMatcher(cost_class, cost_bbox, cost_giou),
+            eos_coef,
+            door_neg_weight,
+            aux_weights=(self.weights["match_l1"], self.weights["match_giou"], self.weights["match_ce"]),
         )
         self._calls = 0
 

@@ -93,3 +93,24 @@ def test_presets():
     assert build_boxmap_net("small", num_queries=3).num_queries == 3
     with pytest.raises(ValueError):
         build_boxmap_net("huge")
+
+
+def test_aux_outputs_only_in_training_and_the_last_layer_is_the_output():
+    torch.manual_seed(0)
+    net = BoxMapNet(**{**TINY, "num_decoder_layers": 3}, aux_outputs=True)
+    x = torch.randn(2, 2, 128, 128)
+    net.train()
+    out = net(x)
+    assert len(out["aux_outputs"]) == 2
+    for a in out["aux_outputs"]:
+        assert a["pred_logits"].shape == (2, 5) and a["pred_boxes"].shape == (2, 5, 4)
+    inter = net.transformer(
+        net.input_proj(net.backbone(x)).flatten(2).transpose(1, 2),
+        net.pos_embed(8, 8),
+        net.query_embed.weight,
+        return_intermediate=True,
+    )
+    torch.testing.assert_close(net.room_head(inter[-1])[1], out["pred_boxes"])
+    torch.testing.assert_close(net.room_head(inter[0])[1], out["aux_outputs"][0]["pred_boxes"])
+    net.eval()
+    assert "aux_outputs" not in net(x)

@@ -60,6 +60,8 @@ class BoxMapNet(nn.Module):
         door_size_range, adjacency_tol, adjacency_min_overlap, detach_door_frame, door_max_offset: of
             :class:`~boxmap.model.heads.DoorHead` (``max_offset``; normalised units).
         negative_slope: LeakyReLU slope of the backbone.
+        aux_outputs: in training mode, also return the room heads' outputs of every earlier decoder
+            layer (``aux_outputs``: DETR's auxiliary decoding losses; the heads are shared).
 
     ``forward(x [B, in_channels, H, W])`` returns a dict (boxes normalised ``(x0, y0, x1, y1)``):
 
@@ -71,6 +73,8 @@ class BoxMapNet(nn.Module):
     * ``door_boxes [B, M, M, 4]``: square door boxes on the pair's shared edge; symmetric.
     * ``adjacency bool [B, M, M]``: room-box adjacency (paper Fig. 3).
     * ``door_edge long [B, M, M]``: which edges face (code into :data:`boxmap.boxes.EDGE_PAIRS`).
+    * ``aux_outputs`` (training with ``aux_outputs=True`` and more than one decoder layer): a list, one
+      dict ``{"pred_logits", "pred_boxes"}`` per earlier decoder layer.
     """
 
     def __init__(
@@ -93,9 +97,11 @@ class BoxMapNet(nn.Module):
         detach_door_frame: bool = True,
         door_max_offset: float = 0.0,
         negative_slope: float = 0.01,
+        aux_outputs: bool = False,
     ):
         super().__init__()
         self.num_queries = int(num_queries)
+        self.aux_outputs = bool(aux_outputs)
         self.backbone = Backbone(in_channels, tuple(backbone_channels), negative_slope)
         self.input_proj = nn.Conv2d(self.backbone.out_channels, d_model, kernel_size=1)
         feat = -(-int(input_size) // self.backbone.stride)
@@ -124,10 +130,17 @@ class BoxMapNet(nn.Module):
         f = self.input_proj(self.backbone(x))  # [B, d, h, w]
         h, w = f.shape[-2:]
         src = f.flatten(2).transpose(1, 2)  # [B, h*w, d]
-        hs = self.transformer(src, self.pos_embed(h, w), self.query_embed.weight)  # [B, M, d]
-        logits, boxes = self.room_head(hs)
+        aux = self.aux_outputs and self.training and len(self.transformer.decoder) > 1
+        hs = self.transformer(src, self.pos_embed(h, w), self.query_embed.weight, return_intermediate=aux)
+        if aux:
+            *earlier, hs = hs
+        logits, boxes = self.room_head(hs)  # hs [B, M, d]
         out = {"pred_logits": logits, "pred_boxes": boxes}
         out.update(self.door_head(hs, boxes))
+        if aux:
+            out["aux_outputs"] = [
+                dict(zip(("pred_logits", "pred_boxes"), self.room_head(e), strict=True)) for e in earlier
+            ]
         return out
 
 

@@ -116,7 +116,9 @@ class Transformer(nn.Module):
         num_encoder_layers, num_decoder_layers: depths (paper: 4 + 4).
         decoder: ``"detr"`` or ``"paper"`` (module docstring).
 
-    ``forward(src [B, L, d], pos [B|1, L, d], query_pos [M, d]) -> hs [B, M, d]`` (after a final LayerNorm).
+    ``forward(src [B, L, d], pos [B|1, L, d], query_pos [M, d]) -> hs [B, M, d]`` (after a final LayerNorm);
+    with ``return_intermediate=True`` a list of every decoder layer's output, each through that LayerNorm
+    (DETR's auxiliary outputs; the last is ``hs``).
     """
 
     def __init__(
@@ -154,16 +156,21 @@ class Transformer(nn.Module):
             if p.dim() > 1:
                 nn.init.xavier_uniform_(p)
 
-    def forward(self, src: Tensor, pos: Tensor, query_pos: Tensor) -> Tensor:
+    def forward(
+        self, src: Tensor, pos: Tensor, query_pos: Tensor, return_intermediate: bool = False
+    ) -> Tensor | list[Tensor]:
         memory = src
         pos = pos.expand(src.shape[0], -1, -1)
         for layer in self.encoder:
             memory = layer(memory, pos)
         qp = query_pos.unsqueeze(0).expand(src.shape[0], -1, -1)
         tgt = torch.zeros_like(qp)
+        inter = []
         for layer in self.decoder:
             tgt = layer(tgt, memory, pos, qp)
-        return self.decoder_norm(tgt)
+            if return_intermediate:
+                inter.append(self.decoder_norm(tgt))
+        return inter if return_intermediate else self.decoder_norm(tgt)
 
 
 class PositionEmbeddingLearned(nn.Module):
