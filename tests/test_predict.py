@@ -61,3 +61,22 @@ def test_predictor_rejects_bad_input(ckpt):
         p.predict(np.full((2, 128, 128), np.nan, np.float32))
     with pytest.raises(BoxMapError, match="input must be"):
         p.predict(np.zeros((3, 128, 128), np.float32))
+
+
+def test_score_counts_raw_and_refined_on_the_same_labels(tmp_path, capsys):
+    from boxmap.predict import main, score
+
+    res = score(None, n_plans=2, n_crops=6, progress=False)
+    assert res["crops"] == 6
+    for kind in ("room", "door"):
+        raw, ref = res[kind], res[kind + "_refined"]
+        assert raw["ground_truth"] == ref["ground_truth"] > 0
+        for r in (raw, ref):
+            assert 0 <= r["f1"] <= 1 and r["tp"] <= min(r["predicted"], r["ground_truth"])
+    # the shipped network's doors miss at IoU 0.5; the measured openings find them
+    assert res["door_refined"]["tp"] > res["door"]["tp"]
+    out = str(tmp_path / "s.json")
+    assert main(["score", "--plans", "2", "--crops", "2", "--no-progress", "--out", out]) == 0
+    assert '"room_refined"' in (tmp_path / "s.json").read_text()
+    with pytest.raises(BoxMapError, match="split"):
+        score(None, split="nope")

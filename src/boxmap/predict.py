@@ -171,8 +171,64 @@ def export_weights(ckpt: str | Path, out: str | Path, card: dict | None = None) 
     return out
 
 
+def score(
+    path: str | Path | None = None,
+    split: str = "val",
+    n_plans: int = 16,
+    n_crops: int = 64,
+    seed: int | None = None,
+    n_rooms=(3, 6),
+    labels: dict | None = None,
+    threshold: float = 0.5,
+    progress: bool = True,
+) -> dict:
+    """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
+    :func:`boxmap.refine.refine_prediction` on the measured map.
+
+    The crops are the validation set of training (``conf/data/stream.yaml``: frontier episodes on the
+    split's first ``n_plans`` generated plans, stream seed 1 for ``val`` and 2 for ``test``, labels
+    ``min_observed`` 0.05 / ``min_observed_door`` 0.25), so the numbers equal ``val/room_f1``,
+    ``val/room_f1_refined`` ... of a training run.
+    """
+    from tqdm import tqdm
+
+    from boxmap.data.stream import SPLITS, ExplorationCrops, PlanSource
+    from boxmap.metrics import f1_scores, prediction_counts
+    from boxmap.refine import measured_of_input, refine_prediction
+
+    if split not in SPLITS:
+        raise BoxMapError(f"split must be one of {sorted(SPLITS)}, got {split!r}")
+    seed = {"train": 0, "val": 1, "test": 2}[split] if seed is None else int(seed)
+    labels = {"min_observed": 0.05, "min_observed_door": 0.25} if labels is None else labels
+    ds = ExplorationCrops(
+        PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=tuple(n_rooms)),
+        length=n_crops,
+        seed=seed,
+        explore={"max_updates": 30},
+        labels=labels,
+    )
+    predictor = Predictor.load(path, threshold=threshold)
+    counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
+    n = 0
+    for s in tqdm(ds, total=n_crops, desc="score", unit="crop", disable=not progress, file=sys.stderr):
+        pred = predictor.predict(s["input"])[0]
+        target = {k: torch.from_numpy(np.asarray(s[k])) for k in ("room_boxes", "door_boxes")}
+        refined = refine_prediction(pred, measured_of_input(s["input"]))
+        for tag, p in (("", pred), ("_refined", refined)):
+            c = prediction_counts([p], [target])
+            for kind in ("room", "door"):
+                counts[kind + tag] = [a + b for a, b in zip(counts[kind + tag], c[kind], strict=True)]
+        n += 1
+    out: dict = {"weights": str(weights_path_of(path)), "split": split, "plans": n_plans, "crops": n}
+    for k, (tp, n_pred, n_gt) in counts.items():
+        f = f1_scores(tp, n_pred, n_gt)
+        out[k] = {"f1": round(f["f1"], 4), "precision": round(f["precision"], 4),
+                  "recall": round(f["recall"], 4), "tp": tp, "predicted": n_pred, "ground_truth": n_gt}
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    p = cli.parser("python -m boxmap.predict", "Export or inspect BoxMap model weights.")
+    p = cli.parser("python -m boxmap.predict", "Export, inspect or score BoxMap model weights.")
     sub = p.add_subparsers(dest="cmd", required=True)
     e = sub.add_parser(
         "export",
@@ -184,7 +240,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     e.add_argument("--card", help="JSON file of model-card facts to embed")
     i = sub.add_parser("info", help="print what a weights file or checkpoint holds")
     i.add_argument("path", nargs="?", help="weights or checkpoint (default: the shipped model)")
+    c = sub.add_parser(
+        "score",
+        help="room and door F1 on held-out crops, raw and refined on the measured map (JSON)",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    c.add_argument("path", nargs="?", help="weights or checkpoint (default: the shipped model)")
+    c.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
+    c.add_argument("--plans", type=int, default=16, help="generated plans of the split")
+    c.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
+    c.add_argument("--out", help="also write the JSON here")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    if args.cmd == "score":
+        torch.set_num_threads(1)
+        res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress)
+        text = json.dumps(res, indent=1)
+        if args.out:
+            Path(args.out).write_text(text + "\n")
+        print(text)
+        return 0
     if args.cmd == "export":
         card = json.loads(Path(args.card).read_text()) if args.card else None
         out = export_weights(args.ckpt, args.out, card)
