@@ -14,8 +14,8 @@ Update (:meth:`TopoGraph.update`, one call per measurement)
        side), and, with ``split_share > 0``, a box that an observed wall crosses (a line of OCCUPIED cells
        over at least ``split_share`` of the box's extent, :meth:`TopoGraph.split_box`) is cut along it;
        duplicates inside one prediction (IoU >= ``iou_match``, or one box inside the other for
-       ``nms_iomin`` of the smaller's area; boxes of one multi-box room overlap by a strip, far less) keep
-       the higher-scoring box. A box that ``check_map`` contradicts (more than ``max_occupied_share`` of its
+       ``nms_iomin`` of the smaller's area; the two crossing maximal rectangles of an L/T room share
+       less than that, though often more than half of the smaller) keep the higher-scoring box. A box that ``check_map`` contradicts (more than ``max_occupied_share`` of its
        known cells OCCUPIED, with at least ``min_known_share`` of it known: a room predicted in a wall) is
        dropped, now and whenever the map later contradicts a stored box.
     2. Each new box replaces the stored box it matches best (IoU >= ``iou_match`` with the part of the
@@ -160,7 +160,7 @@ class TopoGraph:
     shape: tuple[int, int]
     crop_size: int = CROP_SIZE
     iou_match: float = 0.5
-    nms_iomin: float = 0.7
+    nms_iomin: float = 0.95
     snap_px: int = 4
     snap_min_share: float = 0.5
     split_share: float = 0.0

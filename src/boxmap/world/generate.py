@@ -7,7 +7,7 @@ a pixel boundary and the raster is exact. Steps:
    leaves of 2-7 m a side (before walls);
 2. with probability ``p_notch`` a corner leaf is dropped, giving an L-shaped outline;
 3. some pairs of neighbouring leaves, one of whose sides lies within the other's, merge into one L- or
-   T-shaped room (a multi-box: the two boxes overlap by one pixel column or row);
+   T-shaped room (a multi-box: the two maximal rectangles of its shape, crossing each other);
 4. interior walls of ``wall_px`` (1 or 2) pixels are cut between the remaining rooms;
 5. doors (square, 0.8-1.0 m) are placed on the walls of a random spanning tree of the room-adjacency graph,
    plus each remaining adjacency with probability ``p_loop`` (occasional loops).
@@ -150,16 +150,20 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
 
     # cut walls: shrink right/bottom sides that are interior to the footprint
     boxes = [[x0, y0, x1 - wall if x1 < w else x1, y1 - wall if y1 < h else y1] for x0, y0, x1, y1 in leaves]
-    for _a, b, side in merges:  # b extends across the wall into a by one pixel beyond it
-        bb = boxes[b]
+    # an L/T room is the two maximal rectangles of its shape: a whole, and b extended across the wall
+    # and all of a (b's side lies strictly within a's, so that strip is free). Every edge of both then
+    # lies on a wall, and the pair is a function of the room's shape alone, not of how it was built
+    # (the readers' decomposition, boxmap.world.formats.common.decompose_region, gives the same boxes)
+    for a, b, side in merges:
+        bb, ba = boxes[b], boxes[a]
         if side == "right":  # b lies right of a
-            bb[0] = leaves[b][0] - wall - 1
+            bb[0] = ba[0]
         elif side == "left":
-            bb[2] = leaves[b][2] + 1
+            bb[2] = ba[2]
         elif side == "below":
-            bb[1] = leaves[b][1] - wall - 1
+            bb[1] = ba[1]
         else:  # above
-            bb[3] = leaves[b][3] + 1
+            bb[3] = ba[3]
 
     # door candidates: for each pair of rooms, the facing leaf pair with the longest usable wall
     door_px = [
