@@ -30,11 +30,17 @@ def iou(a, b):
 @pytest.mark.parametrize("seed", range(12))
 def test_openings_are_exactly_the_doors_of_a_measured_plan(seed):
     world = rasterize(generate(seed, 3 + seed % 6))
-    boxes, axes = door_openings(world.occupancy)
+    boxes, axes, walls = door_openings(world.occupancy)
     m = iou(boxes, world.door_boxes)
     assert len(boxes) == len(world.door_boxes)
     assert (m.max(axis=0) > 0.99).all()  # every door, to the pixel
     assert set(axes.tolist()) <= {0, 1}
+    wall_px = (world.occupancy == OCCUPIED)
+    for x0, y0, x1, y1 in walls:  # the wall pixels each opening goes through are its free gap
+        assert (world.occupancy[y0:y1, x0:x1] == FREE).all()
+        grid = world.occupancy.copy()
+        grid[y0:y1, x0:x1] = OCCUPIED
+        assert (grid == OCCUPIED).sum() == wall_px.sum() + (y1 - y0) * (x1 - x0)
 
 
 def test_an_unmeasured_door_is_no_opening():
@@ -42,7 +48,7 @@ def test_an_unmeasured_door_is_no_opening():
     grid = world.occupancy.copy()
     x0, y0, x1, y1 = np.rint(world.door_boxes[0]).astype(int)
     grid[y0 - 2 : y1 + 2, x0 - 2 : x1 + 2] = UNKNOWN
-    boxes, _ = door_openings(grid)
+    boxes, _, _ = door_openings(grid)
     assert len(boxes) == len(world.door_boxes) - 1
     assert iou(boxes, world.door_boxes[:1]).max(initial=0) < 0.5
 
@@ -116,18 +122,17 @@ def test_measured_of_input_prefers_the_scan():
         measured_of_input(np.zeros((3, 4, 4)))
 
 
-@pytest.mark.parametrize("seed", [0, 4, 9])
-def test_closed_rooms_are_the_rectangular_rooms_of_a_measured_plan(seed):
+@pytest.mark.parametrize("seed", [0, 5, 8])  # 2, 0 and 4 L/T rooms
+def test_closed_rooms_are_the_rooms_of_a_measured_plan(seed):
     world = rasterize(generate(seed, 5))
     grid = np.pad(world.occupancy, 1, constant_values=OCCUPIED)  # off the map's border
     closed = closed_rooms(grid) - 1
-    single = np.bincount(world.room_box_room) == 1
-    rect = world.room_boxes[single[world.room_box_room]]
     m = iou(closed, world.room_boxes)
-    assert len(closed) == len(rect) and (m.max(axis=1) > 0.999).all()  # exactly those, to the pixel
-    x0, y0, x1, y1 = rect[0].astype(int)
-    grid[y0 + 1 + (y1 - y0) // 2 :, x0 + 1 : x1 + 1] = UNKNOWN  # half the first one unseen: not whole
-    assert len(closed_rooms(grid)) < len(rect)
+    # every box of every room (rectangles and the two maximal rectangles of L/T rooms), to the pixel
+    assert len(closed) == len(world.room_boxes) and (m.max(axis=1) > 0.999).all()
+    x0, y0, x1, y1 = world.room_boxes[0].astype(int)
+    grid[y0 + 1 + (y1 - y0) // 2 : y1 + 1, x0 + 1 : x1 + 1] = UNKNOWN  # half of it unseen: not whole
+    assert len(closed_rooms(grid)) < len(world.room_boxes)
 
 
 def test_merge_closed_rooms_replaces_splits_and_keeps_the_rest():

@@ -12,9 +12,9 @@ network's door F1 stayed near 0 while its room F1 rose). What has been measured 
    up to ``snap_px`` to where the cells just outside are wall and those just inside free along most of
    its length; an edge without such evidence stays where the network put it;
 3. **rooms seen whole** (``whole_rooms``, :func:`closed_rooms`, :func:`merge_closed_rooms`): with the
-   openings shut, a component of measured free space that fills its bounding box, ringed by measured
-   cells, is a room whose box is known exactly; it replaces the network box overlapping it most (or joins
-   as a new room) and network boxes inside it go;
+   openings shut, a component of measured free space ringed by measured cells is a room whose boxes are
+   known exactly (its maximal rectangles: one, or two for an L); each replaces the network box
+   overlapping it most (or joins as a new room) and network boxes inside it go;
 4. **doors** (:func:`snap_doors`): every opening with room boxes on its two sides is the door of that pair
    (score 1); a network door near an opening is that door; a network door with no opening near it is
    dropped (``keep_unmeasured=False``, the default: in the validation crops such doors were false 212
@@ -121,10 +121,11 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def door_openings(
     measured: np.ndarray, door_side: tuple[int, int] = (3, 12), max_wall: int = 3
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every measured door opening of a map (any shape): ``(boxes float [N, 4]`` in pixels
     ``(x0, y0, x1, y1)``, ``axis int [N]`` 0 for a vertical wall (the door leads left-right), 1 for a
-    horizontal one).
+    horizontal one, ``walls int [N, 4]`` the pixels of the wall the opening goes through, ``(x0, y0, x1,
+    y1)`` half-open: what shuts the door).
 
     An opening is a run of ``door_side`` px along a straight wall ``1..max_wall`` px thick where the wall
     pixels and the pixel on either side of the wall are measured free, closed at both ends by wall
@@ -158,18 +159,24 @@ def door_openings(
                         continue
                     mid, half = c + t / 2, (b - a) / 2
                     if axis == 0:
-                        cands.append(((mid - half, a, mid + half, b), axis))
+                        cands.append(((mid - half, a, mid + half, b), axis, (c, a, c + t, b)))
                     else:
-                        cands.append(((a, mid - half, b, mid + half), axis))
+                        cands.append(((a, mid - half, b, mid + half), axis, (a, c, b, c + t)))
     kept: list[np.ndarray] = []
     axes: list[int] = []
-    for box, axis in cands:  # thickest first, per axis
+    walls: list[tuple] = []
+    for box, axis, wall in cands:  # thickest first, per axis
         box = np.asarray(box, dtype=np.float64)
         c = (box[:2] + box[2:]) / 2
         if all(np.abs(c - (k[:2] + k[2:]) / 2).max() >= 1.5 for k in kept):
             kept.append(box)
             axes.append(axis)
-    return np.asarray(kept, dtype=np.float64).reshape(-1, 4), np.asarray(axes, dtype=np.int64)
+            walls.append(wall)
+    return (
+        np.asarray(kept, dtype=np.float64).reshape(-1, 4),
+        np.asarray(axes, dtype=np.int64),
+        np.asarray(walls, dtype=np.int64).reshape(-1, 4),
+    )
 
 
 def _box_at(boxes_px: np.ndarray, point: np.ndarray, tol: float = 6.0) -> int:
@@ -210,7 +217,7 @@ def snap_doors(
     pairs = np.asarray(door_rooms, dtype=np.int64).reshape(-1, 2)
     scores = np.asarray(door_scores, dtype=np.float64).reshape(-1)
     known = measured != UNKNOWN
-    opens, axes = door_openings(measured, door_side, max_wall)
+    opens, axes, _ = door_openings(measured, door_side, max_wall)
     out_b, out_r, out_s = [], [], []
     for box, axis in zip(opens, axes, strict=True):
         c = (box[:2] + box[2:]) / 2
@@ -241,45 +248,51 @@ def snap_doors(
 
 def closed_rooms(
     measured: np.ndarray,
-    openings: np.ndarray | None = None,
-    min_fill: float = 0.9,
+    walls: np.ndarray | None = None,
     min_ring: float = 0.95,
     min_area: int = 20,
+    max_boxes: int = 3,
 ) -> np.ndarray:
-    """Rooms the robot has seen whole: boxes ``float [N, 4]`` in pixels.
+    """Rooms the robot has seen whole: their boxes ``float [N, 4]`` in pixels.
 
-    With every door opening closed (:func:`door_openings`; its box made wall), each 4-connected
-    component of measured free space is a room's seen part. It is a whole rectangular room when it fills
-    ``min_fill`` of its bounding box, the ring of pixels around that box is measured (``min_ring`` of
-    it: walls and closed doors, no unknown it could go on into) and the box does not touch the map's
-    border; its bounding box is then the room box exactly (rooms are the free interiors, walls outside).
+    With every door opening shut (its wall pixels, ``walls`` of :func:`door_openings`), each 4-connected
+    component of measured free space is the seen part of a room. The room is seen whole when every pixel
+    around the component is measured (``min_ring`` of them: walls and shut doors, no unknown it could go on
+    into) and none of it touches the map's border; its boxes are then the maximal rectangles covering it
+    exactly (:func:`~boxmap.world.formats.common.decompose_region`, at most ``max_boxes``: one for a
+    rectangle, two for an L or T), the plans' own convention for rooms (:mod:`boxmap.world.generate`).
     """
+    from boxmap.world.formats.common import decompose_region
+
     g = np.asarray(measured)
     h, w = g.shape
-    if openings is None:
-        openings = door_openings(g)[0]
+    if walls is None:
+        walls = door_openings(g)[2]
     free = g == FREE
-    for b in np.asarray(openings, dtype=np.float64).reshape(-1, 4):
-        x0, y0 = int(np.floor(b[0] + 0.5)), int(np.floor(b[1] + 0.5))
-        x1, y1 = int(np.ceil(b[2] - 0.5)), int(np.ceil(b[3] - 0.5))
+    for x0, y0, x1, y1 in np.asarray(walls, dtype=np.int64).reshape(-1, 4):
         free[max(y0, 0) : y1, max(x0, 0) : x1] = False
-    n, _, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
     known = g != UNKNOWN
+    kernel = np.ones((3, 3), np.uint8)
     out = []
     for k in range(1, n):
         x, y, bw, bh, area = (int(v) for v in stats[k])
-        if area < min_area or area < min_fill * bw * bh or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
+        if area < min_area or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
             continue
-        ring = np.concatenate(
-            [
-                known[y - 1, x : x + bw],
-                known[y + bh, x : x + bw],
-                known[y : y + bh, x - 1],
-                known[y : y + bh, x + bw],
-            ]
-        )
-        if ring.mean() >= min_ring:
+        sl = np.s_[y - 1 : y + bh + 1, x - 1 : x + bw + 1]
+        comp = labels[sl] == k
+        ring = cv2.dilate(comp.astype(np.uint8), kernel).astype(bool) & ~comp
+        if known[sl][ring].mean() < min_ring:
+            continue
+        if area == bw * bh:
             out.append((x, y, x + bw, y + bh))
+            continue
+        boxes = decompose_region(comp, max_boxes=max_boxes, coverage=1.0, min_side=1)
+        cover = np.zeros_like(comp)
+        for r0, c0, r1, c1 in boxes:
+            cover[r0:r1, c0:c1] = True
+        if len(boxes) <= max_boxes and (cover == comp).all():  # exactly a union of maximal rectangles
+            out.extend((x - 1 + c0, y - 1 + r0, x - 1 + c1, y - 1 + r1) for r0, c0, r1, c1 in boxes)
     return np.asarray(out, dtype=np.float64).reshape(-1, 4)
 
 
@@ -337,14 +350,14 @@ def refine_prediction(
         for k in ("max_door_shift", "door_side", "max_wall", "min_known", "keep_unmeasured")
         if k in kw
     }
-    openings = door_openings(measured, door_kw.get("door_side", (3, 12)), door_kw.get("max_wall", 3))[0]
+    _, _, walls = door_openings(measured, door_kw.get("door_side", (3, 12)), door_kw.get("max_wall", 3))
     rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
     room_scores = np.asarray(pred.room_scores, dtype=np.float32)
     net_doors = np.asarray(pred.door_boxes, dtype=np.float32).reshape(-1, 4)
     net_pairs = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
     net_scores = np.asarray(pred.door_scores, dtype=np.float32).reshape(-1)
     if whole_rooms:
-        closed = closed_rooms(measured, openings) / measured.shape[0]
+        closed = closed_rooms(measured, walls) / measured.shape[0]
         rooms, room_scores, index = merge_closed_rooms(rooms, room_scores, closed)
         # the network's doors keep their pairs where both rooms are still there, with the new rows
         if len(net_pairs):

@@ -15,9 +15,10 @@ Update (:meth:`TopoGraph.update`, one call per measurement)
        over at least ``split_share`` of the box's extent, :meth:`TopoGraph.split_box`) is cut along it;
        duplicates inside one prediction (IoU >= ``iou_match``, or one box inside the other for
        ``nms_iomin`` of the smaller's area; the two crossing maximal rectangles of an L/T room share
-       less than that, though often more than half of the smaller) keep the higher-scoring box. A box that ``check_map`` contradicts (more than ``max_occupied_share`` of its
-       known cells OCCUPIED, with at least ``min_known_share`` of it known: a room predicted in a wall) is
-       dropped, now and whenever the map later contradicts a stored box.
+       less than that, though often more than half of the smaller) keep the higher-scoring box. A box
+       that ``check_map`` contradicts (more than ``max_occupied_share`` of its known cells OCCUPIED,
+       with at least ``min_known_share`` of it known: a room predicted in a wall) is dropped, now and
+       whenever the map later contradicts a stored box.
     2. Each new box replaces the stored box it matches best (IoU >= ``iou_match`` with the part of the
        stored box inside the crop), keeping that node's id; where the new box touches the crop border and
        the old one reached beyond it, the old extent beyond the border is kept (the network cannot see past
