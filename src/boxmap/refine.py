@@ -128,11 +128,13 @@ def door_openings(
     y1)`` half-open: what shuts the door).
 
     An opening is a run of ``door_side`` px along a straight wall ``1..max_wall`` px thick where the wall
-    pixels and the pixel on either side of the wall are measured free, closed at both ends by wall
-    (occupied across the whole thickness), with free space on both sides of the wall beside at least one
-    end (a wall between two rooms, not the end of a corridor). Its box is the square of the run's length
-    centred on the wall (the convention of the generator and the readers). Thicker walls win over
-    thinner readings of the same opening; openings closer than 1.5 px are one.
+    pixels are measured free and the pixels on either side of the wall are not wall, with free measured
+    on both sides (the laser saw through it), closed at both ends by wall (occupied across the whole
+    thickness) with no wall beside the wall at one end at least (a wall between two rooms, not the end
+    of a corridor). Unmeasured pixels beside the wall are allowed: a door seen at an angle shadows some.
+    Its box is the square of the run's length centred on the wall (the convention of the generator and
+    the readers). Thicker walls win over thinner readings of the same opening; openings closer than
+    1.5 px are one.
     """
     occ, free = measured == OCCUPIED, measured == FREE
     cands = []
@@ -148,15 +150,21 @@ def door_openings(
             for k in range(t):
                 wf &= f[:, 1 + k : 1 + k + n]
                 wo &= o[:, 1 + k : 1 + k + n]
-            side = f[:, 0:n] & f[:, 1 + t : 1 + t + n]  # free on both sides of the wall
-            wf &= side
+            left, right = slice(0, n), slice(1 + t, 1 + t + n)
+            clear = ~o[:, left] & ~o[:, right]  # no wall beside the wall: free or not yet seen
+            seen = f[:, left] & f[:, right]
+            wf &= clear
             for j in np.flatnonzero(wf.any(axis=0)):
                 c = j + 1
                 for a, b in _runs(wf[:, j]):
                     if not (door_side[0] <= b - a <= door_side[1]) or a == 0 or b >= s:
                         continue
-                    if not (wo[a - 1, j] and wo[b, j]) or not (side[a - 1, j] or side[b, j]):
+                    if not (wo[a - 1, j] and wo[b, j]) or not (clear[a - 1, j] or clear[b, j]):
                         continue
+                    if not (f[a:b, j].any() and f[a:b, c + t].any()) or not (
+                        seen[a - 1, j] or seen[b, j] or seen[a:b, j].any()
+                    ):
+                        continue  # seen through: free measured on both sides
                     mid, half = c + t / 2, (b - a) / 2
                     if axis == 0:
                         cands.append(((mid - half, a, mid + half, b), axis, (c, a, c + t, b)))
@@ -179,15 +187,26 @@ def door_openings(
     )
 
 
-def _box_at(boxes_px: np.ndarray, point: np.ndarray, tol: float = 6.0) -> int:
-    """Index of the box containing ``point`` (``(x, y)`` px) within ``tol``, the nearest one; -1 if none."""
+def _door_pair(boxes_px: np.ndarray, p: np.ndarray, q: np.ndarray, tol: float = 6.0) -> tuple[int, int]:
+    """The two boxes a door between points ``p`` and ``q`` (``(x, y)`` px, just across it on either side)
+    joins: for each point the nearest box within ``tol`` (L-infinity), preferring boxes that do not also
+    reach the other point (a box bleeding through the doorway contains both); ``(-1, -1)`` when either
+    side has none or both sides land on one box."""
     if len(boxes_px) == 0:
-        return -1
-    dx = np.maximum(np.maximum(boxes_px[:, 0] - point[0], point[0] - boxes_px[:, 2]), 0)
-    dy = np.maximum(np.maximum(boxes_px[:, 1] - point[1], point[1] - boxes_px[:, 3]), 0)
-    d = np.maximum(dx, dy)
-    k = int(np.argmin(d))
-    return k if d[k] <= tol else -1
+        return -1, -1
+
+    def dist(pt):
+        dx = np.maximum(np.maximum(boxes_px[:, 0] - pt[0], pt[0] - boxes_px[:, 2]), 0)
+        dy = np.maximum(np.maximum(boxes_px[:, 1] - pt[1], pt[1] - boxes_px[:, 3]), 0)
+        return np.maximum(dx, dy)
+
+    dp, dq = dist(p), dist(q)
+    # rank by own distance, then by how far the box stays from the other side (larger is better)
+    i = min(range(len(boxes_px)), key=lambda k: (dp[k] > tol, dp[k] > 0, -min(dq[k], 1.0), dp[k]))
+    j = min(range(len(boxes_px)), key=lambda k: (dq[k] > tol, dq[k] > 0, -min(dp[k], 1.0), dq[k]))
+    if dp[i] > tol or dq[j] > tol or i == j:
+        return -1, -1
+    return i, j
 
 
 def snap_doors(
@@ -223,7 +242,7 @@ def snap_doors(
         c = (box[:2] + box[2:]) / 2
         across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
         off = (box[2] - box[0]) / 2 + 1.5  # just beyond the door square, into each room
-        i, j = _box_at(rb, c - across * off), _box_at(rb, c + across * off)
+        i, j = _door_pair(rb, c - across * off, c + across * off)
         if i < 0 or j < 0 or i == j:
             continue
         out_b.append(box)
@@ -297,16 +316,23 @@ def closed_rooms(
 
 
 def merge_closed_rooms(
-    boxes: np.ndarray, scores: np.ndarray, closed: np.ndarray, min_iou: float = 0.2, min_inside: float = 0.7
+    boxes: np.ndarray,
+    scores: np.ndarray,
+    closed: np.ndarray,
+    min_iou: float = 0.2,
+    min_inside: float = 0.7,
+    min_side: float = 2 / 128,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Normalised room boxes and scores with every closed room (:func:`closed_rooms`, normalised) in: it
     replaces the network box that overlaps it most (IoU >= ``min_iou``), or joins as a new room; other
     network boxes lying mostly inside it (``min_inside`` of their area) go (a split of a room the map
-    shows whole). Closed rooms score 1. Returns ``(boxes, scores, index)``: ``index [K]`` the new row of
-    each input box, -1 for those gone."""
+    shows whole); the rest are trimmed so that they do not reach into a closed room (rooms do not
+    overlap), or go when no trim leaves sides of ``min_side``. Closed rooms score 1. Returns ``(boxes,
+    scores, index)``: ``index [K]`` the new row of each input box, -1 for those gone."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     scores = np.asarray(scores, dtype=np.float64).reshape(-1)
     keep = np.ones(len(boxes), bool)
+    closed_rows = np.zeros(len(boxes), bool)  # rows a closed room replaced
     new_b, new_s = [], []
     for c in np.asarray(closed, dtype=np.float64).reshape(-1, 4):
         ix = np.clip(np.minimum(boxes[:, 2], c[2]) - np.maximum(boxes[:, 0], c[0]), 0, None)
@@ -319,6 +345,7 @@ def merge_closed_rooms(
         if len(boxes) and iou.max() >= min_iou:
             best = int(np.argmax(iou))
             boxes[best], scores[best] = c, 1.0
+            closed_rows[best] = True
             drop = keep & (inside >= min_inside)
             drop[best] = False
             keep &= ~drop
@@ -328,14 +355,119 @@ def merge_closed_rooms(
             keep &= ~(inside >= min_inside)
             new_b.append(c)
             new_s.append(1.0)
+    # rooms do not overlap: a network box reaching into a room seen whole (through its doorway, say)
+    # is trimmed back to its side, the trim that keeps the most of it; gone if none leaves a box
+    all_closed = np.concatenate([boxes[closed_rows & keep], np.asarray(new_b).reshape(-1, 4)])
+    for k in np.flatnonzero(keep & ~closed_rows):
+        b = boxes[k]
+        for c in all_closed:
+            if min(b[2], c[2]) - max(b[0], c[0]) <= 0 or min(b[3], c[3]) - max(b[1], c[1]) <= 0:
+                continue
+            trims = [
+                np.array([b[0], b[1], min(b[2], c[0]), b[3]]),
+                np.array([max(b[0], c[2]), b[1], b[2], b[3]]),
+                np.array([b[0], b[1], b[2], min(b[3], c[1])]),
+                np.array([b[0], max(b[1], c[3]), b[2], b[3]]),
+            ]
+            trims = [t for t in trims if t[2] - t[0] >= min_side and t[3] - t[1] >= min_side]
+            if not trims:
+                keep[k] = False
+                break
+            b = max(trims, key=lambda t: (t[2] - t[0]) * (t[3] - t[1]))
+        boxes[k] = b
     out_b = np.concatenate([boxes[keep], np.asarray(new_b).reshape(-1, 4)])
     out_s = np.concatenate([scores[keep], np.asarray(new_s)])
     index = np.where(keep, np.cumsum(keep) - 1, -1)
     return out_b.astype(np.float32), out_s.astype(np.float32), index.astype(np.int64)
 
 
+def shut_components(measured: np.ndarray, walls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """4-connected components of measured free space with the door openings shut (their ``walls``
+    pixels): ``(labels int32 [H, W]`` (0: not free), ``stats`` of ``cv2.connectedComponentsWithStats``)."""
+    free = np.asarray(measured) == FREE
+    for x0, y0, x1, y1 in np.asarray(walls, dtype=np.int64).reshape(-1, 4):
+        free[max(y0, 0) : y1, max(x0, 0) : x1] = False
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
+    return labels, stats
+
+
+def rooms_behind_openings(
+    rooms: np.ndarray,
+    scores: np.ndarray,
+    measured: np.ndarray,
+    openings: tuple[np.ndarray, np.ndarray, np.ndarray],
+    placeholder_score: float = 0.5,
+    min_area: int = 20,
+    min_side: float = 2.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Room boxes (normalised) completed by what the measured doors imply: a door has a room on each
+    side.
+
+    * One box on both sides of an opening (a box bleeding through a doorway) is cut at the wall: it
+      keeps the side it has more of and the other side becomes a new box.
+    * An opening with a room box on one side and none on the other leads to a room the network missed
+      (typically one only seen through the door): a placeholder box, the bounding box of the measured
+      free space behind the door (doors shut, :func:`shut_components`), joins with
+      ``placeholder_score``, so the graph strategies go and look.
+
+    Existing rows keep their index (new boxes are appended). Returns ``(rooms, scores)``.
+    """
+    s = measured.shape[0]
+    rb = [np.asarray(b, dtype=np.float64) * s for b in np.asarray(rooms).reshape(-1, 4)]
+    sc = [float(v) for v in np.asarray(scores).reshape(-1)]
+    boxes, axes, walls = openings
+    labels = None
+    for box, axis, wall in zip(boxes, axes, walls, strict=True):
+        c = (box[:2] + box[2:]) / 2
+        across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
+        off = (box[2] - box[0]) / 2 + 1.5
+        p, q = c - across * off, c + across * off
+        arr = np.array(rb).reshape(-1, 4)
+        i, j = _door_pair(arr, p, q)
+        if i >= 0:
+            continue  # two rooms: snap_doors makes it their door
+        inside = [k for k in range(len(rb)) if _inside(rb[k], p, 1.0) or _inside(rb[k], q, 1.0)]
+        both = [k for k in inside if _inside(rb[k], p, 1.0) and _inside(rb[k], q, 1.0)]
+        if both:  # a box across the doorway: cut it at the wall
+            k = both[0]
+            lo_part, hi_part = rb[k].copy(), rb[k].copy()
+            lo_part[axis + 2] = wall[axis]  # up to the wall (axis 0: x, 1: y)
+            hi_part[axis] = wall[axis + 2]  # from behind it
+            parts = [t for t in (lo_part, hi_part) if min(t[2] - t[0], t[3] - t[1]) >= min_side]
+            if len(parts) == 2:
+                big = int(np.argmax([(t[2] - t[0]) * (t[3] - t[1]) for t in parts]))
+                rb[k] = parts[big]
+                rb.append(parts[1 - big])
+                sc.append(sc[k])
+            continue
+        if len(inside) != 1:
+            continue
+        # one side has a room; behind the other lies measured free space nobody predicted
+        far = q if _inside(rb[inside[0]], p, 1.0) else p
+        if labels is None:
+            labels, stats = shut_components(measured, walls)
+        r, col = int(np.floor(far[1])), int(np.floor(far[0]))
+        if not (0 <= r < s and 0 <= col < s) or labels[r, col] == 0:
+            continue
+        x, y, bw, bh, area = (int(v) for v in stats[labels[r, col]])
+        if area < min_area or min(bw, bh) < min_side:
+            continue
+        rb.append(np.array([x, y, x + bw, y + bh], dtype=np.float64))
+        sc.append(float(placeholder_score))
+    out = np.array(rb, dtype=np.float64).reshape(-1, 4) / s
+    return out.astype(np.float32), np.asarray(sc, dtype=np.float32)
+
+
+def _inside(box_px: np.ndarray, pt: np.ndarray, tol: float) -> bool:
+    return bool(box_px[0] - tol <= pt[0] <= box_px[2] + tol and box_px[1] - tol <= pt[1] <= box_px[3] + tol)
+
+
 def refine_prediction(
-    pred: CropPrediction, measured: np.ndarray, whole_rooms: bool = True, **kw
+    pred: CropPrediction,
+    measured: np.ndarray,
+    whole_rooms: bool = True,
+    behind_doors: bool = True,
+    **kw,
 ) -> CropPrediction:
     """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-4 of the module
     docstring. Keywords go to :func:`snap_box` (``snap_px``, ``min_share``, ``min_side``) and
@@ -350,7 +482,8 @@ def refine_prediction(
         for k in ("max_door_shift", "door_side", "max_wall", "min_known", "keep_unmeasured")
         if k in kw
     }
-    _, _, walls = door_openings(measured, door_kw.get("door_side", (3, 12)), door_kw.get("max_wall", 3))
+    openings = door_openings(measured, door_kw.get("door_side", (3, 12)), door_kw.get("max_wall", 3))
+    walls = openings[2]
     rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
     room_scores = np.asarray(pred.room_scores, dtype=np.float32)
     net_doors = np.asarray(pred.door_boxes, dtype=np.float32).reshape(-1, 4)
@@ -364,6 +497,8 @@ def refine_prediction(
             net_pairs = index[net_pairs]
             ok = (net_pairs >= 0).all(axis=1)
             net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
+    if behind_doors:
+        rooms, room_scores = rooms_behind_openings(rooms, room_scores, measured, openings)
     doors, pairs, scores = snap_doors(rooms, net_doors, net_pairs, net_scores, measured, **door_kw)
     return replace(
         pred,

@@ -170,7 +170,7 @@ class TopoGraph:
     door_iou_match: float = 0.3
     forget_visible: float = 0.9
     same_room_overlap_px: float = 0.5
-    same_room_min_free: float = 0.5
+    same_room_min_free: float = 0.9
     door_check_ext_px: int = 2
     min_side_px: float = 2.0
     max_occupied_share: float = 0.5
