@@ -141,3 +141,47 @@ def test_merge_closed_rooms_replaces_splits_and_keeps_the_rest():
     out, scores, index = merge_closed_rooms(boxes, np.array([0.8, 0.7, 0.9]), closed)
     assert np.allclose(out, [[0.1, 0.1, 0.5, 0.5], [0.6, 0.6, 0.9, 0.9], [0.6, 0.1, 0.9, 0.4]])
     assert np.allclose(scores, [1.0, 0.9, 1.0]) and index.tolist() == [0, -1, 1]
+
+
+def _two_rooms():
+    """Two rooms side by side, a 1-px wall at x = 20 with a 6-px door at rows 12..18, all measured."""
+    grid = np.full((40, 40), OCCUPIED, np.uint8)
+    grid[2:30, 2:20] = FREE
+    grid[2:30, 21:38] = FREE
+    grid[12:18, 20] = FREE
+    return grid
+
+
+def _pred_of(rooms_px, s=40):
+    rooms = np.asarray(rooms_px, np.float32).reshape(-1, 4) / s
+    z4, z2 = np.zeros((0, 4), np.float32), np.zeros((0, 2), np.int64)
+    return CropPrediction(rooms, np.full(len(rooms), 0.9, np.float32), z4, z2, np.zeros(0, np.float32))
+
+
+def test_a_box_across_a_doorway_is_cut_at_the_wall():
+    grid = _two_rooms()
+    out = refine_prediction(_pred_of([[2, 2, 38, 30]]), grid, whole_rooms=False)
+    got = np.sort(out.room_boxes * 40, axis=0)
+    np.testing.assert_allclose(got, np.sort(np.array([[2, 2, 20, 30], [21, 2, 38, 30]], float), axis=0))
+    assert len(out.door_boxes) == 1 and sorted(out.door_rooms[0].tolist()) == [0, 1]
+
+
+def test_a_door_into_unpredicted_space_gets_a_placeholder_room():
+    grid = _two_rooms()
+    out = refine_prediction(_pred_of([[2, 2, 20, 30]]), grid, whole_rooms=False)
+    assert len(out.room_boxes) == 2
+    np.testing.assert_allclose(out.room_boxes[1] * 40, [21, 2, 38, 30])  # the free space behind the door
+    assert out.room_scores[1] == pytest.approx(0.5)
+    assert out.door_rooms.tolist() == [[0, 1]]
+    # nothing measured behind the door: no placeholder
+    dark = grid.copy()
+    dark[:, 22:] = UNKNOWN
+    assert len(refine_prediction(_pred_of([[2, 2, 20, 30]]), dark, whole_rooms=False).room_boxes) == 1
+
+
+def test_network_boxes_are_trimmed_out_of_rooms_seen_whole():
+    grid = np.pad(_two_rooms(), 1, constant_values=OCCUPIED)[1:-1, 1:-1]
+    # the left room is seen whole; a network box for the right room bleeds 8 px into it
+    out = refine_prediction(_pred_of([[2, 2, 20, 30], [12, 2, 38, 30]]), grid)
+    got = np.sort(out.room_boxes * 40, axis=0)
+    np.testing.assert_allclose(got, np.sort(np.array([[2, 2, 20, 30], [21, 2, 38, 30]], float), axis=0))
