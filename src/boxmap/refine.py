@@ -6,16 +6,21 @@ network's door F1 stayed near 0 while its room F1 rose). What has been measured 
 :func:`refine_prediction` does, in this order:
 
 1. **door openings** (:func:`door_openings`): runs of measured free pixels through a straight 1-3 px wall,
-   closed by wall at both ends, free on both sides. On a fully measured generated plan these are exactly
-   its doors, to the pixel, and nothing else (tested on every seed tried);
+   closed by wall at both ends, seen through to free space on both sides. On a fully measured generated
+   plan these are exactly its doors, to the pixel, and nothing else (187 of 187 doors on 40 plans, none
+   extra; tested);
 2. **room edges** (:func:`snap_box`, shared with :class:`boxmap.graph.topo.TopoGraph`): each edge moves by
    up to ``snap_px`` to where the cells just outside are wall and those just inside free along most of
    its length; an edge without such evidence stays where the network put it;
 3. **rooms seen whole** (``whole_rooms``, :func:`closed_rooms`, :func:`merge_closed_rooms`): with the
    openings shut, a component of measured free space ringed by measured cells is a room whose boxes are
    known exactly (its maximal rectangles: one, or two for an L); each replaces the network box
-   overlapping it most (or joins as a new room) and network boxes inside it go;
-4. **doors** (:func:`snap_doors`): every opening with room boxes on its two sides is the door of that pair
+   overlapping it most (or joins as a new room), network boxes inside it go and the others are trimmed
+   out of it (rooms do not overlap);
+4. **a door has a room on each side** (``behind_doors``, :func:`rooms_behind_openings`): a box across
+   an opening is cut at the wall; an opening with a box on one side only leads into a room the network
+   missed: the measured free space behind it becomes a placeholder room (score 0.5);
+5. **doors** (:func:`snap_doors`): every opening with room boxes on its two sides is the door of that pair
    (score 1); a network door near an opening is that door; a network door with no opening near it is
    dropped (``keep_unmeasured=False``, the default: in the validation crops such doors were false 212
    times out of 212, and exploration took fewer steps without them), or kept where nothing near it has
@@ -38,6 +43,10 @@ from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 __all__ = [
     "measured_of_input",
+    "shut_components",
+    "rooms_behind_openings",
+    "closed_rooms",
+    "merge_closed_rooms",
     "snap_box",
     "snap_room_boxes",
     "door_openings",
@@ -287,10 +296,8 @@ def closed_rooms(
     h, w = g.shape
     if walls is None:
         walls = door_openings(g)[2]
-    free = g == FREE
-    for x0, y0, x1, y1 in np.asarray(walls, dtype=np.int64).reshape(-1, 4):
-        free[max(y0, 0) : y1, max(x0, 0) : x1] = False
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
+    labels, stats = shut_components(g, walls)
+    n = len(stats)
     known = g != UNKNOWN
     kernel = np.ones((3, 3), np.uint8)
     out = []
@@ -469,7 +476,7 @@ def refine_prediction(
     behind_doors: bool = True,
     **kw,
 ) -> CropPrediction:
-    """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-4 of the module
+    """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-5 of the module
     docstring. Keywords go to :func:`snap_box` (``snap_px``, ``min_share``, ``min_side``) and
     :func:`snap_doors` (``max_door_shift``, ``door_side``, ``max_wall``, ``min_known``,
     ``keep_unmeasured``)."""
