@@ -138,7 +138,8 @@ def test_closed_rooms_are_the_rooms_of_a_measured_plan(seed):
 def test_merge_closed_rooms_replaces_splits_and_keeps_the_rest():
     boxes = np.array([[0.1, 0.1, 0.35, 0.5], [0.35, 0.1, 0.5, 0.5], [0.6, 0.6, 0.9, 0.9]])
     closed = np.array([[0.1, 0.1, 0.5, 0.5], [0.6, 0.1, 0.9, 0.4]])
-    out, scores, index = merge_closed_rooms(boxes, np.array([0.8, 0.7, 0.9]), closed)
+    out, scores, index, exact = merge_closed_rooms(boxes, np.array([0.8, 0.7, 0.9]), closed)
+    assert exact.tolist() == [True, False, True]
     assert np.allclose(out, [[0.1, 0.1, 0.5, 0.5], [0.6, 0.6, 0.9, 0.9], [0.6, 0.1, 0.9, 0.4]])
     assert np.allclose(scores, [1.0, 0.9, 1.0]) and index.tolist() == [0, -1, 1]
 

@@ -46,6 +46,8 @@ class CropPrediction:
         door_boxes: ``[D, 4]`` doors between two kept room boxes.
         door_rooms: ``[D, 2]`` indices into ``room_boxes`` of each door's two boxes.
         door_scores: ``[D]``.
+        room_exact: optional ``bool [K]``: rooms measured whole (:func:`boxmap.refine.refine_prediction`),
+            whose boxes the measurements fix; ``None``: none.
     """
 
     room_boxes: np.ndarray
@@ -53,6 +55,7 @@ class CropPrediction:
     door_boxes: np.ndarray
     door_rooms: np.ndarray
     door_scores: np.ndarray
+    room_exact: np.ndarray | None = None
 
 
 def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPrediction]:

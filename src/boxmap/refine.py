@@ -47,6 +47,7 @@ __all__ = [
     "rooms_behind_openings",
     "closed_rooms",
     "merge_closed_rooms",
+    "trim_out",
     "snap_box",
     "snap_room_boxes",
     "door_openings",
@@ -322,6 +323,30 @@ def closed_rooms(
     return np.asarray(out, dtype=np.float64).reshape(-1, 4)
 
 
+def trim_out(
+    box: np.ndarray, others: np.ndarray, min_side: float, min_keep: float = 0.5
+) -> np.ndarray | None:
+    """``box`` cut back, one overlapping box of ``others`` after the other, to the side of it that keeps
+    the most area (rooms do not overlap); ``None`` when no cut leaves sides of ``min_side`` or when less
+    than ``min_keep`` of its area is left (it was mostly that other room). Any units."""
+    b = np.asarray(box, dtype=np.float64).copy()
+    area0 = max((b[2] - b[0]) * (b[3] - b[1]), 1e-12)
+    for c in np.asarray(others, dtype=np.float64).reshape(-1, 4):
+        if min(b[2], c[2]) - max(b[0], c[0]) <= 0 or min(b[3], c[3]) - max(b[1], c[1]) <= 0:
+            continue
+        cuts = [
+            np.array([b[0], b[1], min(b[2], c[0]), b[3]]),
+            np.array([max(b[0], c[2]), b[1], b[2], b[3]]),
+            np.array([b[0], b[1], b[2], min(b[3], c[1])]),
+            np.array([b[0], max(b[1], c[3]), b[2], b[3]]),
+        ]
+        cuts = [t for t in cuts if t[2] - t[0] >= min_side and t[3] - t[1] >= min_side]
+        if not cuts:
+            return None
+        b = max(cuts, key=lambda t: (t[2] - t[0]) * (t[3] - t[1]))
+    return b if (b[2] - b[0]) * (b[3] - b[1]) >= min_keep * area0 else None
+
+
 def merge_closed_rooms(
     boxes: np.ndarray,
     scores: np.ndarray,
@@ -329,13 +354,14 @@ def merge_closed_rooms(
     min_iou: float = 0.2,
     min_inside: float = 0.7,
     min_side: float = 2 / 128,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Normalised room boxes and scores with every closed room (:func:`closed_rooms`, normalised) in: it
     replaces the network box that overlaps it most (IoU >= ``min_iou``), or joins as a new room; other
     network boxes lying mostly inside it (``min_inside`` of their area) go (a split of a room the map
     shows whole); the rest are trimmed so that they do not reach into a closed room (rooms do not
     overlap), or go when no trim leaves sides of ``min_side``. Closed rooms score 1. Returns ``(boxes,
-    scores, index)``: ``index [K]`` the new row of each input box, -1 for those gone."""
+    scores, index, exact)``: ``index [K]`` the new row of each input box (-1 for those gone), ``exact``
+    which rows are closed rooms."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     scores = np.asarray(scores, dtype=np.float64).reshape(-1)
     keep = np.ones(len(boxes), bool)
@@ -363,29 +389,19 @@ def merge_closed_rooms(
             new_b.append(c)
             new_s.append(1.0)
     # rooms do not overlap: a network box reaching into a room seen whole (through its doorway, say)
-    # is trimmed back to its side, the trim that keeps the most of it; gone if none leaves a box
+    # is trimmed back to its side; gone if no trim leaves a box
     all_closed = np.concatenate([boxes[closed_rows & keep], np.asarray(new_b).reshape(-1, 4)])
     for k in np.flatnonzero(keep & ~closed_rows):
-        b = boxes[k]
-        for c in all_closed:
-            if min(b[2], c[2]) - max(b[0], c[0]) <= 0 or min(b[3], c[3]) - max(b[1], c[1]) <= 0:
-                continue
-            trims = [
-                np.array([b[0], b[1], min(b[2], c[0]), b[3]]),
-                np.array([max(b[0], c[2]), b[1], b[2], b[3]]),
-                np.array([b[0], b[1], b[2], min(b[3], c[1])]),
-                np.array([b[0], max(b[1], c[3]), b[2], b[3]]),
-            ]
-            trims = [t for t in trims if t[2] - t[0] >= min_side and t[3] - t[1] >= min_side]
-            if not trims:
-                keep[k] = False
-                break
-            b = max(trims, key=lambda t: (t[2] - t[0]) * (t[3] - t[1]))
-        boxes[k] = b
+        t = trim_out(boxes[k], all_closed, min_side)
+        if t is None:
+            keep[k] = False
+        else:
+            boxes[k] = t
     out_b = np.concatenate([boxes[keep], np.asarray(new_b).reshape(-1, 4)])
     out_s = np.concatenate([scores[keep], np.asarray(new_s)])
+    exact = np.concatenate([closed_rows[keep], np.ones(len(new_b), bool)])
     index = np.where(keep, np.cumsum(keep) - 1, -1)
-    return out_b.astype(np.float32), out_s.astype(np.float32), index.astype(np.int64)
+    return out_b.astype(np.float32), out_s.astype(np.float32), index.astype(np.int64), exact
 
 
 def shut_components(measured: np.ndarray, walls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -493,24 +509,28 @@ def refine_prediction(
     walls = openings[2]
     rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
     room_scores = np.asarray(pred.room_scores, dtype=np.float32)
+    exact = np.zeros(len(rooms), bool)
     net_doors = np.asarray(pred.door_boxes, dtype=np.float32).reshape(-1, 4)
     net_pairs = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
     net_scores = np.asarray(pred.door_scores, dtype=np.float32).reshape(-1)
     if whole_rooms:
         closed = closed_rooms(measured, walls) / measured.shape[0]
-        rooms, room_scores, index = merge_closed_rooms(rooms, room_scores, closed)
+        rooms, room_scores, index, exact = merge_closed_rooms(rooms, room_scores, closed)
         # the network's doors keep their pairs where both rooms are still there, with the new rows
         if len(net_pairs):
             net_pairs = index[net_pairs]
             ok = (net_pairs >= 0).all(axis=1)
             net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
     if behind_doors:
+        n = len(rooms)
         rooms, room_scores = rooms_behind_openings(rooms, room_scores, measured, openings)
+        exact = np.concatenate([exact, np.zeros(len(rooms) - n, bool)])  # cut parts, placeholders
     doors, pairs, scores = snap_doors(rooms, net_doors, net_pairs, net_scores, measured, **door_kw)
     return replace(
         pred,
         room_boxes=rooms,
         room_scores=room_scores,
+        room_exact=exact,
         door_boxes=doors,
         door_rooms=pairs,
         door_scores=scores,

@@ -165,3 +165,22 @@ def test_edges_snap_to_observed_walls_and_walls_split_boxes():
     t = TopoGraph(occ.shape, split_share=0.6)
     parts = t.split_box([5.0, 5.0, 45.0, 25.0], occ)  # one box over both rooms: cut at the wall
     np.testing.assert_allclose(sorted(p.tolist() for p in parts), [[5, 5, 24, 25], [25, 5, 45, 25]])
+
+
+def test_rooms_measured_whole_stay_and_push_other_boxes_out():
+    from dataclasses import replace
+
+    t = TopoGraph((300, 300))
+    pose = (220, 220)  # crop [156, 284) x [156, 284)
+    first = crop_pred([[200, 200, 240, 240]], pose)
+    t.update(replace(first, room_exact=np.array([True])), pose)
+    (k,) = t.rooms
+    # the network moves it and adds a box reaching 10 px into it: the measured room does not move,
+    # the other box is trimmed back to its wall
+    t.update(crop_pred([[204, 198, 244, 238], [160, 200, 210, 240]], pose), pose)
+    np.testing.assert_allclose(t.rooms[k].box, [200, 200, 240, 240])
+    others = [r.box for j, r in t.rooms.items() if j != k]
+    assert len(others) == 1 and others[0][2] <= 200 + 1e-6
+    # not predicted although fully in view: kept (a plain box would be forgotten)
+    t.update(pred([]), pose)
+    assert k in t.rooms and t.rooms[k].exact

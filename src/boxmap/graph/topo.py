@@ -66,6 +66,7 @@ import cv2
 import networkx as nx
 import numpy as np
 
+from boxmap.refine import snap_box, trim_out
 from boxmap.world.grid import CROP_SIZE, FREE, OCCUPIED, UNKNOWN
 from boxmap.world.raster import tsdf_from_occupancy
 
@@ -143,6 +144,8 @@ class RoomBox:
     score: float = 1.0
     updated: int = 0
     """Index of the update that last predicted it."""
+    exact: bool = False
+    """Measured whole (:func:`boxmap.refine.closed_rooms`): kept until the map contradicts it."""
 
 
 @dataclass
@@ -183,10 +186,12 @@ class TopoGraph:
     _next_door: int = 0
 
     # --- construction ----------------------------------------------------------------------------------
-    def _add_room(self, box, score=1.0) -> int:
+    def _add_room(self, box, score=1.0, exact=False) -> int:
         k = self._next_room
         self._next_room += 1
-        self.rooms[k] = RoomBox(np.asarray(box, dtype=np.float64).copy(), float(score), self.n_updates)
+        self.rooms[k] = RoomBox(
+            np.asarray(box, dtype=np.float64).copy(), float(score), self.n_updates, bool(exact)
+        )
         return k
 
     def _add_door(self, box, rooms, score=1.0) -> int:
@@ -235,6 +240,8 @@ class TopoGraph:
         rs = np.asarray(getattr(pred, "room_scores", np.ones(len(rb))), dtype=np.float64).reshape(-1)
         if len(rs) != len(rb):
             rs = np.ones(len(rb))
+        ex = getattr(pred, "room_exact", None)
+        ex = np.zeros(len(rb), bool) if ex is None or len(ex) != len(rb) else np.asarray(ex, bool)
         rb = np.array([self._clip(b) for b in rb]).reshape(-1, 4)
         if check_map is not None and self.snap_px > 0:
             rb = np.array([self.snap_box(b, check_map) for b in rb]).reshape(-1, 4)
@@ -247,9 +254,16 @@ class TopoGraph:
             owner = np.array(owner, dtype=np.int64)
             # a door of a split box goes with the part nearest to it
             split_of = {i: np.flatnonzero(owner == i) for i in range(len(rb))}
-            rb, rs = np.array(parts).reshape(-1, 4), rs[owner]
+            rb, rs, ex = np.array(parts).reshape(-1, 4), rs[owner], ex[owner]
         else:
             split_of = {i: np.array([i]) for i in range(len(rb))}
+        # rooms measured whole (boxmap.refine) stay: other boxes are trimmed out of them
+        exact = [r.box for r in self.rooms.values() if r.exact]
+        if exact:
+            for i in range(len(rb)):
+                if not ex[i]:
+                    t = trim_out(rb[i], np.array(exact), self.min_side_px)
+                    rb[i] = t if t is not None else np.array([rb[i][0], rb[i][1], rb[i][0], rb[i][1]])
         ok = ((rb[:, 2] - rb[:, 0]) >= self.min_side_px) & ((rb[:, 3] - rb[:, 1]) >= self.min_side_px)
         if check_map is not None:
             ok &= np.array([not self.contradicted(b, check_map) for b in rb], dtype=bool).reshape(-1)
@@ -303,9 +317,11 @@ class TopoGraph:
                     box[2] = ob[2]
                 if box[3] >= win[3] - 1 and ob[3] > box[3]:
                     box[3] = ob[3]
-                self.rooms[k] = RoomBox(box, float(rs[i]), self.n_updates)
+                if self.rooms[k].exact and not ex[i]:
+                    box = ob  # measured whole before: the network does not move it
+                self.rooms[k] = RoomBox(box, float(rs[i]), self.n_updates, bool(ex[i] or self.rooms[k].exact))
             else:
-                k = self._add_room(box, rs[i])
+                k = self._add_room(box, rs[i], ex[i])
                 new_id[i] = k
             touched.add(k)
         # 3. unmatched stored boxes: forget what the crop saw or what a new box overrides
@@ -317,7 +333,9 @@ class TopoGraph:
             area = max(float(box_area_np(b)[0]), 1e-9)
             vis = float(intersection_np(b, win)[0, 0]) / area
             drop = vis >= self.forget_visible
-            if not drop and len(new_boxes):
+            if self.rooms[k].exact:
+                drop = False  # measured whole: only the map can take it back (contradicted, below)
+            elif not drop and len(new_boxes):
                 inter = intersection_np(b, new_boxes)[0]
                 seen_area = float(intersection_np(b, win)[0, 0])
                 smaller = np.minimum(seen_area, box_area_np(new_boxes))
@@ -439,8 +457,6 @@ class TopoGraph:
         """Move each edge of ``box`` by at most ``snap_px`` onto an observed wall (step 1): the edge goes
         where the cells just outside are OCCUPIED and those just inside FREE along at least
         ``snap_min_share`` of its side (:func:`boxmap.refine.snap_box`, shared with crop refinement)."""
-        from boxmap.refine import snap_box
-
         return snap_box(box, check_map, self.snap_px, self.snap_min_share, self.min_side_px)
 
     def contradicted(self, box, check_map: np.ndarray) -> bool:
