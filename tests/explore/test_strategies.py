@@ -143,3 +143,22 @@ def test_cli_graph_strategy_and_missing_weights(tmp_path, capsys):
                     "--out", str(tmp_path / "r2")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "none.pt" in err[0]
+
+
+class BlindPredictor:
+    """A network that never sees a room: the graph stays empty."""
+
+    def predict(self, inputs, pose_rc):
+        from boxmap.predict import CropPrediction
+
+        z4, z2 = np.zeros((0, 4), np.float32), np.zeros((0, 2), np.int64)
+        return CropPrediction(z4, np.zeros(0, np.float32), z4, z2, np.zeros(0, np.float32))
+
+
+def test_with_no_room_left_in_the_graph_the_robot_finishes_on_frontiers(world):
+    stuck = run_episode(world, make_strategy("greedy", predictor=BlindPredictor(), finish_frontiers=False),
+                        seed=3, keep_snapshots=False)
+    assert stuck.stop_reason == "done" and stuck.updates == 1 and stuck.coverage < 0.6
+    res = run_episode(world, make_strategy("greedy", predictor=BlindPredictor()), seed=3,
+                      keep_snapshots=False)
+    assert res.coverage > 0.8 and res.updates > 1  # it looked until no doorway-sized frontier was left

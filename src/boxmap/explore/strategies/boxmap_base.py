@@ -64,6 +64,10 @@ class TopoStrategy:
     refine: bool = True
     """Snap the network's rooms and doors onto the measured map (:func:`boxmap.refine.refine_prediction`)."""
     refine_kwargs: dict = field(default_factory=dict)
+    finish_frontiers: bool = True
+    """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
+    finish_min_frontier: int = 8
+    """Frontier length (cells) that counts when finishing: a doorway (~6 px), not a shadowed corner."""
     """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
@@ -154,7 +158,7 @@ class TopoStrategy:
         info = self._info(inputs, pred, pose, nav, visited)
         if not cand:
             n_ab = sum(1 for g in range(len(nav.groups)) if not visited[g])
-            return Decision(None, "exhausted" if n_ab else "done", info=info)
+            return self._finish(state, Decision(None, "exhausted" if n_ab else "done", info=info))
         mask = traversable_mask(
             state.map.grid, unknown_traversable=state.config.unknown_traversable,
             inflation_px=state.inflation_px, release_rc=(pose,),
@@ -185,7 +189,33 @@ class TopoStrategy:
                         door=self._door_pos(nav, box), goal_kind=how)
             cands = [nav.pos[("box", targets[c][0])][::-1] for c in targets]
             return Decision(goal, candidates=cands, info=info)
-        return Decision(None, "unreachable" if unreachable else "exhausted", info=info)
+        return self._finish(state, Decision(None, "unreachable" if unreachable else "exhausted", info=info))
+
+    def _finish(self, state: EpisodeState, stop: Decision) -> Decision:
+        """With no room left to visit, ``finish_frontiers`` sends the robot to the best frontier at least
+        ``finish_min_frontier`` cells long that lies outside every room box of the graph (C3's reward and
+        rules, :func:`.frontier.choose_frontier`): a room the network has not predicted is found by
+        looking, and the next prediction puts it in the graph. The stop stands when no such frontier is
+        left (or reachable)."""
+        if not self.finish_frontiers:
+            return stop
+        from boxmap.explore.strategies.frontier import choose_frontier
+        from boxmap.plan import find_frontiers, frontier_rewards
+
+        grid = state.map.grid
+        frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
+        # a frontier inside a room of the graph is a corner of a room already seen; new rooms lie outside
+        boxes = [r.box for r in self.topo.rooms.values()]
+        frontiers = [f for f in frontiers if not any(point_in_box((f.goal[1] + 0.5, f.goal[0] + 0.5), b)
+                                                     for b in boxes)]
+        if not frontiers:
+            return stop
+        rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=0.05, radius_px=64.0)
+        d = choose_frontier(state, frontiers, rewards, self.revisit_px, info=dict(stop.info or {}))
+        if d.goal is None:
+            return stop
+        d.info.update(goal_kind="frontier (graph exhausted)")
+        return d
 
     @staticmethod
     def _reach_costs(cand, boxes_of, costs: np.ndarray) -> dict[int, float]:
