@@ -66,8 +66,10 @@ class TopoStrategy:
     refine_kwargs: dict = field(default_factory=dict)
     finish_frontiers: bool = True
     """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
-    finish_min_frontier: int = 8
-    """Frontier length (cells) that counts when finishing: a doorway (~6 px), not a shadowed corner."""
+    finish_min_frontier: int = 5
+    """Frontier length (cells) that counts when finishing: a doorway (6-7 px), not a shadowed corner."""
+    finish_edge_px: float = 3.0
+    """Frontiers within this distance of a room box's edge count when finishing (an unseen doorway)."""
     """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
@@ -193,10 +195,10 @@ class TopoStrategy:
 
     def _finish(self, state: EpisodeState, stop: Decision) -> Decision:
         """With no room left to visit, ``finish_frontiers`` sends the robot to the best frontier at least
-        ``finish_min_frontier`` cells long that lies outside every room box of the graph (C3's reward and
-        rules, :func:`.frontier.choose_frontier`): a room the network has not predicted is found by
-        looking, and the next prediction puts it in the graph. The stop stands when no such frontier is
-        left (or reachable)."""
+        ``finish_min_frontier`` cells long that lies outside every room box of the graph, or within
+        ``finish_edge_px`` of a box's edge (C3's reward and rules, :func:`.frontier.choose_frontier`): a
+        room the network has not predicted is found by looking, and the next prediction puts it in the
+        graph. The stop stands when no such frontier is left (or reachable)."""
         if not self.finish_frontiers:
             return stop
         from boxmap.explore.strategies.frontier import choose_frontier
@@ -204,8 +206,10 @@ class TopoStrategy:
 
         grid = state.map.grid
         frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
-        # a frontier inside a room of the graph is a corner of a room already seen; new rooms lie outside
-        boxes = [r.box for r in self.topo.rooms.values()]
+        # a frontier well inside a room of the graph is a shadow in a room already seen; new rooms lie
+        # beyond the rooms' walls (a doorway not yet seen through is a frontier on a room's edge)
+        m = self.finish_edge_px
+        boxes = [r.box + np.array([m, m, -m, -m]) for r in self.topo.rooms.values()]
         frontiers = [f for f in frontiers if not any(point_in_box((f.goal[1] + 0.5, f.goal[0] + 0.5), b)
                                                      for b in boxes)]
         if not frontiers:
