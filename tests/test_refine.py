@@ -107,10 +107,13 @@ def test_refine_puts_rooms_and_doors_on_the_measured_map():
     for box, (i, j) in zip(out.door_boxes, out.door_rooms, strict=True):
         assert i != j and iou(box, out.room_boxes[[i, j]]).max() > 0
 
-    unknown = refine_prediction(pred, np.full_like(grid, UNKNOWN), keep_unmeasured=True)
+    dark = np.full_like(grid, UNKNOWN)
+    unknown = refine_prediction(pred, dark, keep_unmeasured=True, min_seen_free=0.0)
     assert np.allclose(unknown.room_boxes, noisy) and np.allclose(unknown.door_boxes, net_doors)
-    dropped = refine_prediction(pred, np.full_like(grid, UNKNOWN))  # the default: measured doors only
+    dropped = refine_prediction(pred, dark, min_seen_free=0.0)  # the default: measured doors only
     assert np.allclose(dropped.room_boxes, noisy) and len(dropped.door_boxes) == 0
+    # and by default a room nobody has seen any of is no room (the labels' rule)
+    assert len(refine_prediction(pred, dark).room_boxes) == 0
 
 
 def test_measured_of_input_prefers_the_scan():
@@ -178,6 +181,8 @@ def test_a_door_into_unpredicted_space_gets_a_placeholder_room():
     dark = grid.copy()
     dark[:, 22:] = UNKNOWN
     assert len(refine_prediction(_pred_of([[2, 2, 20, 30]]), dark, whole_rooms=False).room_boxes) == 1
+    dark[:, 21:] = UNKNOWN  # the right room unseen: a box there is no room
+    assert len(refine_prediction(_pred_of([[24, 2, 38, 30]]), dark, whole_rooms=False).room_boxes) == 0
 
 
 def test_network_boxes_are_trimmed_out_of_rooms_seen_whole():

@@ -485,11 +485,22 @@ def _inside(box_px: np.ndarray, pt: np.ndarray, tol: float) -> bool:
     return bool(box_px[0] - tol <= pt[0] <= box_px[2] + tol and box_px[1] - tol <= pt[1] <= box_px[3] + tol)
 
 
+def _free_share(boxes: np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """Share of each normalised box's pixels (centres inside, clipped to the map) measured FREE."""
+    s = measured.shape[0]
+    integral = np.pad((np.asarray(measured) == FREE).astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    x0, y0, x1, y1 = px.T
+    n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+    return n / np.maximum((x1 - x0) * (y1 - y0), 1)
+
+
 def refine_prediction(
     pred: CropPrediction,
     measured: np.ndarray,
     whole_rooms: bool = True,
     behind_doors: bool = True,
+    min_seen_free: float = 0.05,
     **kw,
 ) -> CropPrediction:
     """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-5 of the module
@@ -509,10 +520,18 @@ def refine_prediction(
     walls = openings[2]
     rooms = snap_room_boxes(pred.room_boxes, measured, **room_kw)
     room_scores = np.asarray(pred.room_scores, dtype=np.float32)
-    exact = np.zeros(len(rooms), bool)
     net_doors = np.asarray(pred.door_boxes, dtype=np.float32).reshape(-1, 4)
     net_pairs = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
     net_scores = np.asarray(pred.door_scores, dtype=np.float32).reshape(-1)
+    if min_seen_free > 0 and len(rooms):  # a room is one the robot has seen some of (the labels' rule)
+        seen = _free_share(rooms, measured) >= min_seen_free
+        index = np.where(seen, np.cumsum(seen) - 1, -1)
+        rooms, room_scores = rooms[seen], room_scores[seen]
+        if len(net_pairs):
+            net_pairs = index[net_pairs]
+            ok = (net_pairs >= 0).all(axis=1)
+            net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
+    exact = np.zeros(len(rooms), bool)
     if whole_rooms:
         closed = closed_rooms(measured, walls) / measured.shape[0]
         rooms, room_scores, index, exact = merge_closed_rooms(rooms, room_scores, closed)
