@@ -11,7 +11,9 @@ network's door F1 stayed near 0 while its room F1 rose). What has been measured 
    extra; tested);
 2. **room edges** (:func:`snap_box`, shared with :class:`boxmap.graph.topo.TopoGraph`): each edge moves by
    up to ``snap_px`` to where the cells just outside are wall and those just inside free along most of
-   its length; an edge without such evidence stays where the network put it;
+   its length; an edge without such evidence stays where the network put it. A box with less than
+   ``min_seen_free`` of it measured free goes (a room is one the robot has seen some of, as in the
+   training labels: the network otherwise puts rooms in the unseen outside);
 3. **rooms seen whole** (``whole_rooms``, :func:`closed_rooms`, :func:`merge_closed_rooms`): with the
    openings shut, a component of measured free space ringed by measured cells is a room whose boxes are
    known exactly (its maximal rectangles: one, or two for an L); each replaces the network box
