@@ -46,6 +46,7 @@ def test_selfpred_stream_feeds_predictions_back(tmp_path):
         weights_path=str(tmp_path / "rollout.pt"),
         fallback_weights=str(w),
         threshold=0.0,
+        refine=False,  # an untrained net's boxes are mostly where nothing was seen: refine drops them
     )
     samples = list(ds)
     assert len(samples) == 4

@@ -101,7 +101,7 @@ class BogusPredictor(OraclePredictor):
 
 
 def test_an_unreachable_predicted_room_does_not_trap_the_robot(world):
-    strat = make_strategy("greedy")
+    strat = make_strategy("greedy", refine=False)  # refine would drop the unseen box itself
     strat.predictor = BogusPredictor(world)
     res = run_episode(world, strat, seed=3, keep_snapshots=False)
     assert res.stop_reason in ("unreachable", "exhausted")

@@ -64,6 +64,7 @@ def selfpred_samples(
     model: RolloutModel,
     explore: dict | None = None,
     labels: dict | None = None,
+    refine: bool = True,
 ):
     """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
     from boxmap.explore.episode import ExploreConfig, run_episode
@@ -83,7 +84,8 @@ def selfpred_samples(
         # refined and checked on what has been measured, this scan included (as when exploring)
         measured = np.where(local != UNKNOWN, local, prev)
         s["measured"] = crop_centered(measured, pose, CROP_SIZE)  # channel 0 is not: refined metrics
-        pred = refine_prediction(pred, s["measured"])
+        if refine:  # as the graph strategies do (boxmap.explore.strategies.boxmap_base)
+            pred = refine_prediction(pred, s["measured"])
         topo.update(pred, pose, check_map=measured)
         samples.append(s)
 
@@ -105,6 +107,7 @@ class SelfPredictionCrops(ExplorationCrops):
         weights_path: the file the training process refreshes (:class:`RolloutWeights`).
         fallback_weights: used until ``weights_path`` exists (the pretrained model).
         threshold: existence threshold of the rollout predictions.
+        refine: refine the rollout predictions on the measured map (as exploration does).
     """
 
     def __init__(
@@ -113,13 +116,17 @@ class SelfPredictionCrops(ExplorationCrops):
         weights_path: str | None = None,
         fallback_weights: str | None = None,
         threshold: float = 0.5,
+        refine: bool = True,
         **kw,
     ):
         super().__init__(*args, **kw)
         self.model = RolloutModel(weights_path, fallback_weights, threshold)
+        self.refine = bool(refine)
 
     def episode(self, plan, k: int, rng) -> list[dict]:
-        return selfpred_samples(plan, k, rng, self.gamma_px, self.model, self.explore, self.labels)
+        return selfpred_samples(
+            plan, k, rng, self.gamma_px, self.model, self.explore, self.labels, refine=self.refine
+        )
 
 
 class RolloutWeights(pl.Callback):
