@@ -68,8 +68,12 @@ class TopoStrategy:
     """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
     finish_min_frontier: int = 5
     """Frontier length (cells) that counts when finishing: a doorway (6-7 px), not a shadowed corner."""
-    finish_edge_px: float = 3.0
-    """Frontiers within this distance of a room box's edge count when finishing (an unseen doorway)."""
+    finish_lam: float = 0.05
+    """Information-gain weight of the finishing frontiers' reward (C3's ``lam``)."""
+    finish_edge_px: float = 0.0
+    """Frontiers this far inside a room box's edge still count when finishing. 0: only frontiers outside
+    every box (an unseen doorway's frontier lies in the wall line, outside the room's box); 3 px added
+    success 0.987 -> 0.996 for 141.7 -> 153.0 steps on the 41 x 3 test plans."""
     """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
@@ -214,7 +218,7 @@ class TopoStrategy:
                                                      for b in boxes)]
         if not frontiers:
             return stop
-        rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=0.05, radius_px=64.0)
+        rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=self.finish_lam, radius_px=64.0)
         d = choose_frontier(state, frontiers, rewards, self.revisit_px, info=dict(stop.info or {}))
         if d.goal is None:
             return stop
