@@ -1,5 +1,5 @@
 # @package _global_
-# The README's main job: pre-train the small model on generated plans (10 min on 2 CPU cores, measured),
+# The README's main job: pre-train the small model on generated plans (12 min 48 s on 2 CPU cores, measured),
 # then a short exploration table (test plans) with the model it just trained.
 defaults:
   - override /model: small
