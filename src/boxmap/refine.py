@@ -40,6 +40,7 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
+from boxmap.data.crops import CropMaker
 from boxmap.predict import CropPrediction
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
@@ -487,14 +488,14 @@ def _inside(box_px: np.ndarray, pt: np.ndarray, tol: float) -> bool:
     return bool(box_px[0] - tol <= pt[0] <= box_px[2] + tol and box_px[1] - tol <= pt[1] <= box_px[3] + tol)
 
 
-def _free_share(boxes: np.ndarray, measured: np.ndarray) -> np.ndarray:
-    """Share of each normalised box's pixels (centres inside, clipped to the map) measured FREE."""
-    s = measured.shape[0]
-    integral = np.pad((np.asarray(measured) == FREE).astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
-    x0, y0, x1, y1 = px.T
-    n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
-    return n / np.maximum((x1 - x0) * (y1 - y0), 1)
+def _reindex_doors(index: np.ndarray, boxes: np.ndarray, pairs: np.ndarray, scores: np.ndarray):
+    """The network's doors after the room rows moved (``index``: new row of each old one, -1 gone):
+    those whose two rooms are still there, with the new rows."""
+    if len(pairs) == 0:
+        return boxes, pairs, scores
+    pairs = index[pairs]
+    ok = (pairs >= 0).all(axis=1)
+    return boxes[ok], pairs[ok], scores[ok]
 
 
 def refine_prediction(
@@ -526,22 +527,15 @@ def refine_prediction(
     net_pairs = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
     net_scores = np.asarray(pred.door_scores, dtype=np.float32).reshape(-1)
     if min_seen_free > 0 and len(rooms):  # a room is one the robot has seen some of (the labels' rule)
-        seen = _free_share(rooms, measured) >= min_seen_free
+        seen = CropMaker.observed_fraction(rooms, measured == FREE) >= min_seen_free
         index = np.where(seen, np.cumsum(seen) - 1, -1)
         rooms, room_scores = rooms[seen], room_scores[seen]
-        if len(net_pairs):
-            net_pairs = index[net_pairs]
-            ok = (net_pairs >= 0).all(axis=1)
-            net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
+        net_doors, net_pairs, net_scores = _reindex_doors(index, net_doors, net_pairs, net_scores)
     exact = np.zeros(len(rooms), bool)
     if whole_rooms:
         closed = closed_rooms(measured, walls) / measured.shape[0]
         rooms, room_scores, index, exact = merge_closed_rooms(rooms, room_scores, closed)
-        # the network's doors keep their pairs where both rooms are still there, with the new rows
-        if len(net_pairs):
-            net_pairs = index[net_pairs]
-            ok = (net_pairs >= 0).all(axis=1)
-            net_doors, net_pairs, net_scores = net_doors[ok], net_pairs[ok], net_scores[ok]
+        net_doors, net_pairs, net_scores = _reindex_doors(index, net_doors, net_pairs, net_scores)
     if behind_doors:
         n = len(rooms)
         rooms, room_scores = rooms_behind_openings(rooms, room_scores, measured, openings)
