@@ -259,12 +259,16 @@ class TopoGraph:
             split_of = {i: np.array([i]) for i in range(len(rb))}
         # rooms measured whole (boxmap.refine) stay: other boxes are trimmed out of them
         exact = [r.box for r in self.rooms.values() if r.exact]
-        if exact:
-            for i in range(len(rb)):
-                if not ex[i]:
-                    t = trim_out(rb[i], np.array(exact), self.min_side_px)
-                    rb[i] = t if t is not None else np.array([rb[i][0], rb[i][1], rb[i][0], rb[i][1]])
+        inside_exact = np.zeros(len(rb), bool)
+        for i in range(len(rb) if exact else 0):
+            if not ex[i]:
+                t = trim_out(rb[i], np.array(exact), self.min_side_px)
+                if t is None:
+                    inside_exact[i] = True
+                else:
+                    rb[i] = t
         ok = ((rb[:, 2] - rb[:, 0]) >= self.min_side_px) & ((rb[:, 3] - rb[:, 1]) >= self.min_side_px)
+        ok &= ~inside_exact
         if check_map is not None:
             ok &= np.array([not self.contradicted(b, check_map) for b in rb], dtype=bool).reshape(-1)
         # 1. duplicates within the prediction: higher score wins (alias maps a dropped box to its keeper)
