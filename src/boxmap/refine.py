@@ -200,6 +200,15 @@ def door_openings(
     )
 
 
+def _door_sides(box: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two points ``(x, y)`` px just beyond an opening's door square, one in each room it joins
+    (``axis`` of :func:`door_openings`: 0 a vertical wall, the rooms left and right)."""
+    c = (box[:2] + box[2:]) / 2
+    across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
+    off = (box[2] - box[0]) / 2 + 1.5
+    return c - across * off, c + across * off
+
+
 def _door_pair(boxes_px: np.ndarray, p: np.ndarray, q: np.ndarray, tol: float = 6.0) -> tuple[int, int]:
     """The two boxes a door between points ``p`` and ``q`` (``(x, y)`` px, just across it on either side)
     joins: for each point the nearest box within ``tol`` (L-infinity), preferring boxes that do not also
@@ -252,10 +261,7 @@ def snap_doors(
     opens, axes, _ = door_openings(measured, door_side, max_wall)
     out_b, out_r, out_s = [], [], []
     for box, axis in zip(opens, axes, strict=True):
-        c = (box[:2] + box[2:]) / 2
-        across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
-        off = (box[2] - box[0]) / 2 + 1.5  # just beyond the door square, into each room
-        i, j = _door_pair(rb, c - across * off, c + across * off)
+        i, j = _door_pair(rb, *_door_sides(box, axis))
         if i < 0 or j < 0 or i == j:
             continue
         out_b.append(box)
@@ -444,10 +450,7 @@ def rooms_behind_openings(
     boxes, axes, walls = openings
     labels = None
     for box, axis, wall in zip(boxes, axes, walls, strict=True):
-        c = (box[:2] + box[2:]) / 2
-        across = np.array([1.0, 0.0]) if axis == 0 else np.array([0.0, 1.0])
-        off = (box[2] - box[0]) / 2 + 1.5
-        p, q = c - across * off, c + across * off
+        p, q = _door_sides(box, axis)
         arr = np.array(rb).reshape(-1, 4)
         i, j = _door_pair(arr, p, q)
         if i >= 0:
