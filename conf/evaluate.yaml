@@ -2,7 +2,8 @@
 # (paper §VI: 41 five-room test plans x 3 random starts, every strategy, the shipped model)
 eval:
   plans: null            # a folder of plan files of any supported format; null: generated test plans
-  n_plans: 41            # generated: seeds 1_100_000 + k (the test split); folder: its first n files
+  split: test            # generated plans: test (seeds 1_100_000 + k) or val (1_000_000 + k, for tuning)
+  n_plans: 41            # generated: the first n of the split; folder: its first n files
   n_rooms: 5             # rooms of the generated plans
   n_starts: 3            # random starts per plan (the same for every strategy)
   strategies: [greedy, rh, frontier, frontier_nn, hybrid, oracle]   # also: greedy_gt, rh_gt

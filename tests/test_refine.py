@@ -191,3 +191,40 @@ def test_network_boxes_are_trimmed_out_of_rooms_seen_whole():
     out = refine_prediction(_pred_of([[2, 2, 20, 30], [12, 2, 38, 30]]), grid)
     got = np.sort(out.room_boxes * 40, axis=0)
     np.testing.assert_allclose(got, np.sort(np.array([[2, 2, 20, 30], [21, 2, 38, 30]], float), axis=0))
+
+
+def test_mend_walls_fills_grazed_wall_dots_but_not_doorways():
+    from boxmap.refine import mend_walls
+
+    grid = np.full((12, 20), FREE, np.uint8)
+    grid[5, :] = OCCUPIED  # a 2-px wall: the first row measured ...
+    grid[6, :] = OCCUPIED
+    grid[6, 2:17:3] = UNKNOWN  # ... the second dotted, as a laser grazing it leaves it
+    grid[5:7, 8:12] = UNKNOWN  # and a 4-px doorway nobody has looked through
+    out = mend_walls(grid)
+    dots = [c for c in range(2, 17, 3) if not 8 <= c < 12]
+    assert (out[6, dots] == OCCUPIED).all()
+    assert (out[5:7, 9:11] == UNKNOWN).all()  # the doorway's inner pixels touch one wall pixel at most
+    assert ((out != grid) <= (grid == UNKNOWN)).all()  # only unknown pixels change
+
+
+def test_closed_rooms_sees_a_room_whose_wall_was_grazed():
+    world = rasterize(generate(0, 5))
+    grid = np.pad(world.occupancy, 1, constant_values=OCCUPIED)
+    occ = grid == OCCUPIED
+    straight = np.zeros_like(occ)  # wall pixels inside a straight run (a wall end next to a door is not)
+    along = (occ[1:-1, :-2] & occ[1:-1, 2:]) | (occ[:-2, 1:-1] & occ[2:, 1:-1])
+    straight[1:-1, 1:-1] = occ[1:-1, 1:-1] & along
+    near_free = np.zeros_like(occ)
+    near_free[1:-1, 1:-1] = (grid[1:-1, :-2] == FREE) | (grid[1:-1, 2:] == FREE) | (grid[:-2, 1:-1] == FREE) \
+        | (grid[2:, 1:-1] == FREE)
+    for x0, y0, x1, y1 in np.rint(world.door_boxes).astype(int) + 1:
+        straight[y0 - 3 : y1 + 3, x0 - 3 : x1 + 3] = False
+    cand = np.argwhere(straight & near_free)
+    holes = cand[cand.sum(axis=1) % 4 == 0]  # one inner wall pixel in four along a wall, not measured
+    g = grid.copy()
+    g[holes[:, 0], holes[:, 1]] = UNKNOWN
+    whole = len(world.room_boxes)
+    assert len(closed_rooms(g, mend=False)) < whole
+    got = closed_rooms(g) - 1
+    assert len(got) == whole and (iou(got, world.room_boxes).max(axis=1) > 0.999).all()

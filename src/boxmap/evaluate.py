@@ -46,8 +46,10 @@ CSV_FIELDS = ("plan", "plan_index", "start_index", "seed", "strategy", *METRICS,
 # --------------------------------------------------------------------------------------------------------
 # plans and episodes
 # --------------------------------------------------------------------------------------------------------
-def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5) -> list[tuple[str, object]]:
-    """``[(name, Floorplan)]``: the generated test split, or the readable plan files of a folder."""
+def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
+               split: str = "test") -> list[tuple[str, object]]:
+    """``[(name, Floorplan)]``: generated plans of ``split`` (``test``; ``val`` to tune strategy settings
+    without touching the test plans), or the readable plan files of a folder."""
     from boxmap.data.stream import SPLITS
     from boxmap.world.formats import PLAN_SUFFIXES, read_plan
     from boxmap.world.generate import generate
@@ -68,7 +70,9 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5) -> list
         if not out:
             raise BoxMapError(f"{folder}: no readable plan files")
         return out
-    seed0 = SPLITS["test"][0]
+    if split not in SPLITS:
+        raise BoxMapError(f"eval.split must be one of {sorted(SPLITS)}, got {split!r}")
+    seed0 = SPLITS[split][0]
     return [(f"gen-{seed0 + k}-{n_rooms}", generate(seed0 + k, n_rooms)) for k in range(int(n_plans or 41))]
 
 
@@ -328,7 +332,8 @@ def evaluate(cfg) -> dict:
         torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
     # loaded here even with workers (they load their own): a missing weights file fails at once
     predictor = make_predictor(e.get("weights"), float(e.threshold), use_oracle, needed=needs)
-    plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)))
+    plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
+                       str(e.get("split", "test")))
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
     skw = OmegaConf.to_container(e.strategy_kwargs, resolve=True) if e.get("strategy_kwargs") else None
     out = Path(cfg.out)

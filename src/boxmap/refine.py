@@ -284,12 +284,25 @@ def snap_doors(
     return boxes, np.asarray(out_r, dtype=np.int64).reshape(-1, 2), np.asarray(out_s, dtype=np.float32)
 
 
+def mend_walls(measured: np.ndarray) -> np.ndarray:
+    """``measured`` with every UNKNOWN pixel that has at least two OCCUPIED 4-neighbours made OCCUPIED (one
+    pass, so an unseen doorway of 3 px or more stays open: its inner pixels touch at most one wall pixel).
+    A laser grazing a 2-px wall measures one of its rows and dots the other; those dots are wall."""
+    g = np.asarray(measured)
+    occ = np.pad(g == OCCUPIED, 1).astype(np.uint8)
+    n = occ[:-2, 1:-1] + occ[2:, 1:-1] + occ[1:-1, :-2] + occ[1:-1, 2:]
+    out = g.copy()
+    out[(g == UNKNOWN) & (n >= 2)] = OCCUPIED
+    return out
+
+
 def closed_rooms(
     measured: np.ndarray,
     walls: np.ndarray | None = None,
     min_ring: float = 0.95,
     min_area: int = 20,
     max_boxes: int = 3,
+    mend: bool = True,
 ) -> np.ndarray:
     """Rooms the robot has seen whole: their boxes ``float [N, 4]`` in pixels.
 
@@ -308,7 +321,7 @@ def closed_rooms(
         walls = door_openings(g)[2]
     labels, stats = shut_components(g, walls)
     n = len(stats)
-    known = g != UNKNOWN
+    known = mend_walls(g) != UNKNOWN if mend else g != UNKNOWN
     kernel = np.ones((3, 3), np.uint8)
     out = []
     for k in range(1, n):
@@ -507,6 +520,7 @@ def refine_prediction(
     whole_rooms: bool = True,
     behind_doors: bool = True,
     min_seen_free: float = 0.05,
+    mend: bool = True,
     **kw,
 ) -> CropPrediction:
     """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-5 of the module
@@ -536,7 +550,7 @@ def refine_prediction(
         net_doors, net_pairs, net_scores = _reindex_doors(index, net_doors, net_pairs, net_scores)
     exact = np.zeros(len(rooms), bool)
     if whole_rooms:
-        closed = closed_rooms(measured, walls) / measured.shape[0]
+        closed = closed_rooms(measured, walls, mend=mend) / measured.shape[0]
         rooms, room_scores, index, exact = merge_closed_rooms(rooms, room_scores, closed)
         net_doors, net_pairs, net_scores = _reindex_doors(index, net_doors, net_pairs, net_scores)
     if behind_doors:

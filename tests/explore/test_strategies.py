@@ -162,3 +162,45 @@ def test_with_no_room_left_in_the_graph_the_robot_finishes_on_frontiers(world):
     res = run_episode(world, make_strategy("greedy", predictor=BlindPredictor()), seed=3,
                       keep_snapshots=False)
     assert res.coverage > 0.8 and res.updates > 1  # it looked until no doorway-sized frontier was left
+
+
+def test_the_final_map_is_the_graph_checked_on_the_whole_map(world):
+    from boxmap.explore.metrics import hamming
+
+    strat = make_strategy("greedy", predictor=BlindPredictor(), refine=False)
+    res = run_episode(world, strat, seed=3, keep_snapshots=False)
+    assert not strat.topo.rooms  # the network never predicted a room, nor refined one in ...
+    assert hamming(strat.topo.render(), world.occupancy) > 0.5
+    # ... but the robot saw them: the final graph has every room it measured whole
+    assert hamming(strat.map_estimate(), world.occupancy) < 1.0 - res.coverage + 0.05
+    strat.final_refine = False
+    assert (strat.map_estimate() == strat.topo.render()).all()
+
+
+def test_open_frontiers_are_the_ones_the_graph_does_not_explain():
+    from boxmap.explore.strategies.greedy import GreedyStrategy
+    from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+
+    grid = np.full((40, 70), OCCUPIED, np.uint8)
+    grid[5:35, 5:35] = FREE  # a room 30 x 30 ...
+    grid[15:19, 12:16] = UNKNOWN  # ... with a shadow in it (a frontier of 12 cells)
+    grid[5:35, 36:65] = FREE
+    grid[5:35, 50:65] = UNKNOWN  # a second room half seen: a frontier along its unseen half
+    s = GreedyStrategy(predictor="oracle")
+    s.topo = TopoGraph(grid.shape)
+
+    def goals(**kw):
+        return sorted(int(f.goal[1]) for f in s._open_frontiers(grid, **kw))
+
+    assert len(goals()) == 2  # no rooms in the graph: both frontiers are open
+    a = s.topo._add_room([5, 5, 35, 35])  # 98% of it known: the shadow is a shadow
+    assert goals() == [49]
+    s.topo.rooms[a].box = np.array([5.0, 5, 45, 35])  # a box drawn over unseen space hides nothing
+    s.topo.rooms[a].exact = False
+    grid2 = grid.copy()
+    grid2[5:35, 35:45] = UNKNOWN
+    assert len(s._open_frontiers(grid2)) >= 2
+    s.topo.rooms[a].box = np.array([5.0, 5, 35, 35])
+    s.topo.rooms[a].exact = True
+    assert goals() == [49]  # a room measured whole hides its shadows
+    assert goals(unvisited=[np.array([36.0, 5, 65, 35])]) == []  # visiting that room will show the rest

@@ -184,3 +184,37 @@ def test_rooms_measured_whole_stay_and_push_other_boxes_out():
     # not predicted although fully in view: kept (a plain box would be forgotten)
     t.update(pred([]), pose)
     assert k in t.rooms and t.rooms[k].exact
+
+
+def test_consolidated_graph_takes_the_rooms_the_map_shows_whole():
+    from boxmap.explore.metrics import hamming
+
+    world = rasterize(generate(5, 5))
+    rb = world.room_boxes
+    h, w = world.occupancy.shape
+    grid = np.pad(world.occupancy, ((0, 0), (0, 40)), constant_values=UNKNOWN)  # unseen space east
+    t = TopoGraph(grid.shape)
+    # what a network might leave: one box over two rooms, one room a few pixels off, a box in unseen space
+    a, b = rb[0], rb[1]
+    t._add_room(np.r_[np.minimum(a[:2], b[:2]), np.maximum(a[2:], b[2:])])
+    t._add_room(rb[2] + np.array([2.0, -2.0, 2.0, -2.0]))
+    t._add_room(np.array([w + 10.0, 10.0, w + 30.0, 30.0]))
+    before = {k: r.box.copy() for k, r in t.rooms.items()}
+    g = t.consolidated(grid)
+    assert {k: r.box.tolist() for k, r in t.rooms.items()} == {k: v.tolist() for k, v in before.items()}
+    boxes = np.array([r.box for r in g.rooms.values()])
+    for box in rb:  # every room seen whole, to the pixel, exact
+        k = int(np.argmax(iou_of(box, boxes)))
+        assert iou_of(box, boxes)[k] > 0.999 and list(g.rooms.values())[k].exact
+    assert len(g.rooms) == len(rb)  # the unseen box went: nothing of it was seen (the labels' rule)
+    assert len(g.doors) == len(world.door_boxes) and all(d.open for d in g.doors.values())
+    truth = grid.copy()
+    assert hamming(g.render(), truth) == 0.0 < hamming(t.render(), truth)
+    with pytest.raises(ValueError, match="shape"):
+        t.consolidated(grid[:-1])
+
+
+def iou_of(box, boxes):
+    from boxmap.graph.topo import iou_np
+
+    return iou_np(np.asarray(box, float), np.asarray(boxes, float))[0]

@@ -32,7 +32,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--noise", type=float, default=0.0, help="laser range noise std, metres")
     p.add_argument("--weights", help="model weights or Lightning checkpoint for greedy/rh/frontier_nn/hybrid "
                    "(default: the shipped boxmap/assets/boxmap_small.pt)")
-    p.add_argument("--alpha", type=float, default=0.5,
+    p.add_argument("--alpha", type=float, default=0.8,
                    help="graph strategies: room position between centroid (0) and entry door (1)")
     p.add_argument("--out", required=True, help="output directory")
     args = p.parse_args(argv)

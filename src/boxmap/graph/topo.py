@@ -591,6 +591,78 @@ class TopoGraph:
                 g.add_edge(a, b, kind="door", doors=[k])
         return g
 
+    # --- the whole map ---------------------------------------------------------------------------------
+    def consolidated(self, grid: np.ndarray, match_iou: float = 0.8,
+                     min_seen_free: float = 0.05) -> TopoGraph:
+        """A copy of the graph checked once against a whole accumulated map ``grid`` (the episode's end).
+
+        Per crop, :mod:`boxmap.refine` can only make a room exact when the crop shows it whole; here every
+        room the map shows whole (:func:`boxmap.refine.closed_rooms` on the whole map, doors shut at their
+        measured openings) becomes exact: a stored box that matches one (IoU >= ``match_iou``) takes its
+        box and keeps its id and doors, the others are added; non-exact boxes are then trimmed out of the
+        exact ones (:func:`boxmap.refine.trim_out`) or dropped when mostly inside one or when less than
+        ``min_seen_free`` of what is left was seen free (the rule of the labels); every measured
+        opening between two rooms of the graph becomes a door (:func:`boxmap.refine.door_openings`, paired
+        by :func:`boxmap.refine._door_pair`) unless one joins them there already; then the same-room edges
+        and the door check are decided again. Boxes in unmeasured space stay what the network said.
+        """
+        import copy
+
+        from boxmap.refine import _door_pair, _door_sides, closed_rooms, door_openings
+
+        grid = np.asarray(grid)
+        if grid.shape != tuple(self.shape):
+            raise ValueError(f"map shape {grid.shape} is not the graph's {tuple(self.shape)}")
+        g = copy.deepcopy(self)
+        dboxes, axes, walls = door_openings(grid)
+        closed = closed_rooms(grid, walls)
+        exact_ids = []
+        for c in closed:
+            ids = [k for k in g.rooms if k not in exact_ids]
+            if ids:
+                iou = iou_np(c, np.array([g.rooms[k].box for k in ids]))[0]
+                j = int(np.argmax(iou))
+                if iou[j] >= match_iou:
+                    r = g.rooms[ids[j]]
+                    g.rooms[ids[j]] = RoomBox(c.copy(), r.score, r.updated, True)
+                    exact_ids.append(ids[j])
+                    continue
+            exact_ids.append(g._add_room(c, 1.0, True))
+        exact = np.array([g.rooms[k].box for k in exact_ids]).reshape(-1, 4)
+        for k in [k for k in g.rooms if k not in exact_ids]:
+            r = g.rooms[k]
+            if r.exact:
+                # measured whole in a crop but not on the whole map (the map since grew past it): the
+                # whole map's rooms win where they overlap
+                inter = intersection_np(r.box, exact)[0] if len(exact) else np.zeros(0)
+                if not len(inter) or inter.max() <= 0:
+                    continue
+            t = trim_out(r.box, exact, self.min_side_px) if len(exact) else r.box
+            cells = grid[box_cells(t, grid.shape)] if t is not None else np.zeros(0)
+            if t is None or cells.size == 0 or (cells == FREE).mean() < min_seen_free:
+                del g.rooms[k]  # mostly a room seen whole, or nothing of it seen (the labels' rule)
+            else:
+                r.box = np.asarray(t, dtype=np.float64)
+        for k in [k for k, d in g.doors.items() if d.rooms[0] not in g.rooms or d.rooms[1] not in g.rooms]:
+            del g.doors[k]
+        ids = sorted(g.rooms)
+        boxes = np.array([g.rooms[k].box for k in ids]).reshape(-1, 4)
+        for box, axis in zip(dboxes, axes, strict=True):
+            i, j = _door_pair(boxes, *_door_sides(box, int(axis)))
+            if i < 0:
+                continue
+            pair = (min(ids[i], ids[j]), max(ids[i], ids[j]))
+            near = [d for d in g.doors.values() if d.rooms == pair and
+                    np.abs(box_center(d.box) - box_center(box)).max() <= max(box[2] - box[0], 3.0)]
+            if near:
+                for d in near:
+                    d.box = np.asarray(box, dtype=np.float64).copy()
+            else:
+                g._add_door(box, pair)
+        g.link_same_room(grid)
+        g.check_doors(grid)
+        return g
+
     # --- rendering -------------------------------------------------------------------------------------
     def free_mask(self, shape=None, open_doors_only: bool = True) -> np.ndarray:
         shape = tuple(shape or self.shape)

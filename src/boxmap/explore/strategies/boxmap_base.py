@@ -17,17 +17,26 @@ At each measurement :meth:`TopoStrategy.decide`:
    :func:`boxmap.plan.dijkstra_costs`): the one nearest to the room position among the cells inside the
    room's boxes; when none is reachable yet, a cell in the last reachable door on the Ĝ^nav path to the
    room that leads to an unvisited room (the measurement there shows what is behind it), else the reachable
-   frontier cell nearest to the position; cells within ``revisit_px`` of a past measurement never count,
-   a door is approached once, the frontier fallback ``max_frontier_tries`` times per room. Otherwise the
-   room is unreachable now and the next one is tried (:meth:`TopoStrategy._goal_cell`).
+   frontier cell within ``frontier_near_px`` of the room's boxes nearest to the position; a room with two
+   boxes left is measured where they cross when it can be (``junction_goals``); cells within
+   ``revisit_px`` of a past measurement never count, a door is approached once, the frontier fallback
+   ``max_frontier_tries`` times per room. Otherwise the room is unreachable now and the next one is tried
+   (:meth:`TopoStrategy._goal_cell`);
+5. (``tour_frontiers``) goes to the nearest *open* frontier instead when it is nearer than that goal: a
+   frontier the graph does not explain (:meth:`TopoStrategy._open_frontiers`: not inside a room measured
+   whole, not inside a room box known for ``finish_known_share``, not at a room still to visit).
 
 A room (a group of boxes joined without door) is *visited* when each of its boxes is: a box is visited
-when a measurement was taken with the robot inside it, or, once another box of its room is, when
-``seen_share`` of it is known free on the accumulated map (one look along an L-shaped room may show the
-other arm, or not). The goal of a partly visited room is in its unvisited boxes. A room whose options are
-all spent (cells near past measurements, doors and frontier approaches already tried) is abandoned. The
-strategy stops (``done``) when no unvisited room remains, ``unreachable`` when only unreachable ones do,
-``exhausted`` when only abandoned ones do.
+when a measurement was taken with the robot inside it, when it is exact (measured whole, seen through a
+door: ``exact_visited``), or, once another box of its room is, when ``seen_share`` of it is known free on
+the accumulated map (one look along an L-shaped room may show the other arm, or not). The goal of a partly
+visited room is in its unvisited boxes. A room whose options are all spent (cells near past measurements,
+doors and frontier approaches already tried) is abandoned. With no room left, the open frontiers are
+looked at (``finish_frontiers``) before the strategy stops: ``done`` when no unvisited room remains,
+``unreachable`` when only unreachable ones do, ``exhausted`` when only abandoned ones do.
+
+The final map (M2, M3) is :meth:`TopoStrategy.final_graph` rendered: Ĝ^topo checked once against the
+whole accumulated map (``final_refine``, :meth:`boxmap.graph.topo.TopoGraph.consolidated`).
 
 The predictor is anything with ``predict(inputs [2, S, S], pose_rc) -> CropPrediction``
 (:mod:`boxmap.graph.predictors`); ``predictor="oracle"`` uses the ground-truth boxes of each crop.
@@ -44,7 +53,7 @@ from boxmap.explore.strategies.tours import BIG, best_tour
 from boxmap.graph.nav import build_nav
 from boxmap.graph.topo import TopoGraph, box_cells, iou_np, point_in_box
 from boxmap.plan import dijkstra_costs, frontier_cells, traversable_mask
-from boxmap.world.grid import CROP_SIZE, FREE, crop_centered, occupancy_to_channel
+from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
 @dataclass
@@ -53,8 +62,10 @@ class TopoStrategy:
     """``predict(inputs, pose_rc) -> CropPrediction``, or ``"oracle"`` (ground truth)."""
     planner: str = "greedy"
     input_mode: str = "graph"
-    alpha: float = 0.5
-    """Room position between the room centroid (0) and its entry door (1)."""
+    alpha: float = 0.8
+    """Room position between the room centroid (0) and its entry door (1). 0.8 on the validation plans
+    (41 x 3, greedy): 129.4 steps at 0.5, 119.7 at 0.8, 122.3 at 1.0 (a convex room is seen whole from
+    anywhere inside it; going deep costs the way in and out)."""
     max_frontier_tries: int = 2
     revisit_px: float = 2.0
     max_exact: int = 12
@@ -64,17 +75,38 @@ class TopoStrategy:
     refine: bool = True
     """Snap the network's rooms and doors onto the measured map (:func:`boxmap.refine.refine_prediction`)."""
     refine_kwargs: dict = field(default_factory=dict)
+    """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``, ``mend``)."""
+    exact_visited: bool = True
+    """Rooms measured whole (exact) count as visited without a measurement inside them (validation
+    plans: 125.0 -> 123.0 steps)."""
+    junction_goals: bool = True
+    """A room with two or more boxes left is measured where they cross when that is reachable: one
+    measurement inside both (124.3 -> 123.0 steps)."""
+    frontier_near_px: float | None = 8.0
+    """The frontier fallback of a room only takes frontier cells within this distance of its boxes (None:
+    any frontier cell): a frontier across the building does not show the room."""
     finish_frontiers: bool = True
     """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
+    tour_frontiers: bool = True
+    """Open frontiers (:meth:`_open_frontiers`) compete with the rooms during the tour: the robot looks
+    at one when it is nearer (path length x ``tour_frontier_weight``) than the next room's goal, rather
+    than coming back for it when the graph is exhausted (128.0 -> 123.0 steps, same success)."""
+    tour_frontier_weight: float = 1.0
     finish_min_frontier: int = 5
-    """Frontier length (cells) that counts when finishing: a doorway (6-7 px), not a shadowed corner."""
+    """Frontier length (cells) that counts: a doorway (6-7 px), not a shadowed corner."""
     finish_lam: float = 0.05
     """Information-gain weight of the finishing frontiers' reward (C3's ``lam``)."""
+    finish_known_share: float = 0.95
+    """A room box not measured whole hides the frontiers inside it only once this share of it is known
+    (exact rooms always): a box the network drew over unseen space does not end the exploration."""
     finish_edge_px: float = 0.0
-    """Frontiers this far inside a room box's edge still count when finishing. 0: only frontiers outside
-    every box (an unseen doorway's frontier lies in the wall line, outside the room's box); 3 px added
-    success 0.987 -> 0.996 for 141.7 -> 153.0 steps on the 41 x 3 test plans."""
-    """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``)."""
+    """Frontiers this far inside the edge of a room box not measured whole still count. Validation plans:
+    0 px 123.0 steps at success 0.992, 1 px 130.6 at 0.997, 3 px 133.1 at 1.000."""
+    final_refine: bool = True
+    """The final map is the graph checked once against the whole accumulated map
+    (:meth:`boxmap.graph.topo.TopoGraph.consolidated`): rooms seen whole become exact, measured openings
+    doors (validation: SSIM 0.941 -> 0.983, Hamming 3.3% -> 0.9%). False: the graph as the last crop
+    prediction left it."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
     name: str = "greedy"
@@ -104,13 +136,20 @@ class TopoStrategy:
         self._abandoned: list[np.ndarray] = []
         self._tries: list[tuple[np.ndarray, str]] = []
         self._grid_bytes = int(world.occupancy.size)
+        self._grid = None
 
     def memory_bytes(self) -> int:
         return self._grid_bytes if self.memory == "grid" else self.topo.memory_bytes
 
+    def final_graph(self) -> TopoGraph:
+        """Ĝ^topo at the end of the episode (consolidated on the accumulated map with ``final_refine``)."""
+        if self.final_refine and self._grid is not None:
+            return self.topo.consolidated(self._grid)
+        return self.topo
+
     def map_estimate(self) -> np.ndarray:
-        """The final map this method can reconstruct: the rendering of Ĝ^topo."""
-        return self.topo.render()
+        """The final map this method can reconstruct: the rendering of :meth:`final_graph`."""
+        return self.final_graph().render()
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState) -> np.ndarray:
@@ -150,11 +189,14 @@ class TopoStrategy:
             pred = refine_prediction(pred, measured, **self.refine_kwargs)
         self.topo.update(pred, pose, check_map=state.map.grid)
         self._prev_grid = state.map.grid.copy()
+        self._grid = state.map.grid
         uv = (pose[1] + 0.5, pose[0] + 0.5)
         nav = build_nav(self.topo, uv, alpha=self.alpha)
         box_seen = {}
         for grp in nav.groups:
             flags = self.boxes_visited([self.topo.rooms[k].box for k in grp], state.visited, state.map.grid)
+            if self.exact_visited:  # measured whole: a measurement inside shows nothing new
+                flags = [f or self.topo.rooms[k].exact for f, k in zip(flags, grp, strict=True)]
             box_seen.update(zip(grp, flags, strict=True))
         # what is left of each room: its boxes not visited yet
         left = [[k for k in grp if not box_seen[k]] for grp in nav.groups]
@@ -176,10 +218,16 @@ class TopoStrategy:
         visited_groups = {g for g in range(len(nav.groups)) if visited[g]}
         unreachable = False
         reach_cost = self._reach_costs(cand, boxes_of, costs)
+        tour_f = self._tour_frontier(state, costs, past, [b for g in cand for b in boxes_of[g]]) \
+            if self.tour_frontiers else None
         while cand:
             g = self._first(cand, targets, nav, uv, reach_cost)
             box, _ = targets[g]
             goal, how = self._goal_cell(nav, box, boxes_of[g], costs, past, state.map.grid, visited_groups)
+            if goal is not None and tour_f is not None and \
+                    tour_f[1] * self.tour_frontier_weight < costs[goal]:
+                info.update(goal_kind="frontier (on the way)")
+                return Decision(tour_f[0], info=info)
             if goal is None:
                 if how == "measured":  # only places already measured from: one more changes nothing
                     self._abandoned.extend(boxes_of[g])
@@ -206,16 +254,10 @@ class TopoStrategy:
         if not self.finish_frontiers:
             return stop
         from boxmap.explore.strategies.frontier import choose_frontier
-        from boxmap.plan import find_frontiers, frontier_rewards
+        from boxmap.plan import frontier_rewards
 
         grid = state.map.grid
-        frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
-        # a frontier well inside a room of the graph is a shadow in a room already seen; new rooms lie
-        # beyond the rooms' walls (a doorway not yet seen through is a frontier on a room's edge)
-        m = self.finish_edge_px
-        boxes = [r.box + np.array([m, m, -m, -m]) for r in self.topo.rooms.values()]
-        frontiers = [f for f in frontiers if not any(point_in_box((f.goal[1] + 0.5, f.goal[0] + 0.5), b)
-                                                     for b in boxes)]
+        frontiers = self._open_frontiers(grid)
         if not frontiers:
             return stop
         rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=self.finish_lam, radius_px=64.0)
@@ -224,6 +266,53 @@ class TopoStrategy:
             return stop
         d.info.update(goal_kind="frontier (graph exhausted)")
         return d
+
+    def _tour_frontier(self, state, costs: np.ndarray, past: np.ndarray, unvisited) -> tuple | None:
+        """``(cell, path length)`` of the nearest reachable open frontier (:meth:`_open_frontiers`, rooms
+        still to visit hiding theirs) not measured from yet, or None."""
+        from boxmap.explore.strategies.frontier import _reachable_cell
+
+        best = None
+        for f in self._open_frontiers(state.map.grid, unvisited):
+            cell = _reachable_cell(f.cells, f.goal, costs)
+            if cell is None:
+                continue
+            if len(past) and np.hypot(*(past - np.array(cell)).T).min() <= self.revisit_px:
+                continue
+            c = float(costs[cell])
+            if best is None or c < best[1]:
+                best = (cell, c)
+        return best
+
+    def _open_frontiers(self, grid: np.ndarray, unvisited=()) -> list:
+        """Frontiers of at least ``finish_min_frontier`` cells that the graph does not explain: not inside
+        an exact room, not deeper than ``finish_edge_px`` inside a room box known for
+        ``finish_known_share`` (a shadow in a room already seen; new rooms lie beyond the rooms' walls, and
+        a doorway not yet seen through is a frontier on a room's edge), and not within ``finish_edge_px``
+        of a box in ``unvisited`` (visiting that room will show it)."""
+        from boxmap.plan import find_frontiers
+
+        frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
+        m = self.finish_edge_px
+        rooms = list(self.topo.rooms.values())
+        known = [float((grid[box_cells(r.box, grid.shape)] != UNKNOWN).mean()) if not r.exact else 1.0
+                 for r in rooms]
+        pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
+
+        def hidden(f) -> bool:
+            uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
+            if any(point_in_box(uv, b) for b in pending):
+                return True
+            for r, kn in zip(rooms, known, strict=True):
+                if r.exact:
+                    if point_in_box(uv, r.box):
+                        return True
+                elif point_in_box(uv, r.box + np.array([m, m, -m, -m])):
+                    if kn >= self.finish_known_share:
+                        return True
+            return False
+
+        return [f for f in frontiers if not hidden(f)]
 
     @staticmethod
     def _reach_costs(cand, boxes_of, costs: np.ndarray) -> dict[int, float]:
@@ -298,10 +387,24 @@ class TopoStrategy:
             k = int(np.argmin((rr_ - tr) ** 2 + (cc_ - tc) ** 2))
             return (int(rr_[k]), int(cc_[k]))
 
+        cell = None
+        if self.junction_goals and len(boxes) >= 2:
+            # two unvisited boxes of one room (an L or T): a measurement where they cross is inside both
+            both = np.zeros((h, w), bool)
+            for i in range(len(boxes)):
+                for j in range(i + 1, len(boxes)):
+                    a, b = boxes[i], boxes[j]
+                    inter = (max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3]))
+                    if inter[2] > inter[0] and inter[3] > inter[1]:
+                        both[box_cells(inter, (h, w))] = True
+            was_spent = spent
+            cell = nearest(both)
+            spent = was_spent
         inside = np.zeros((h, w), bool)
         for b in boxes:
             inside[box_cells(b, (h, w))] = True
-        cell = nearest(inside)
+        if cell is None:
+            cell = nearest(inside)
         if cell is not None:
             return cell, "room"
         for node in reversed(nav.path_from_robot(("box", box))):
@@ -322,7 +425,14 @@ class TopoStrategy:
                 return cell, "door"
         if self._n_tries(boxes, "frontier") >= self.max_frontier_tries:
             return None, "measured"
-        cell = nearest(frontier_cells(grid))
+        fr = frontier_cells(grid)
+        if self.frontier_near_px is not None:  # a frontier far from the room does not show it
+            e = float(self.frontier_near_px)
+            near = np.zeros((h, w), bool)
+            for b in boxes:
+                near[box_cells((b[0] - e, b[1] - e, b[2] + e, b[3] + e), (h, w))] = True
+            fr &= near
+        cell = nearest(fr)
         if cell is not None:
             return cell, "frontier"
         return None, "measured" if spent else "unreachable"
