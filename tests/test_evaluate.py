@@ -78,3 +78,16 @@ def test_exploration_callback_logs_table_and_figures(tmp_path):
     assert (tmp_path / "exploration" / "step000007" / "progression_greedy.png").is_file()
     trainer.loggers = []  # no logger: still runs
     cb.run(trainer, module)
+
+
+def test_generated_plans_come_from_the_split_asked_for():
+    import pytest
+
+    from boxmap.errors import BoxMapError
+
+    test = ev.load_plans(None, 2)
+    val = ev.load_plans(None, 2, split="val")
+    assert [n for n, _ in test] == ["gen-1100000-5", "gen-1100001-5"]
+    assert [n for n, _ in val] == ["gen-1000000-5", "gen-1000001-5"]
+    with pytest.raises(BoxMapError, match="eval.split"):
+        ev.load_plans(None, 2, split="tset")

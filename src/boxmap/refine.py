@@ -303,6 +303,7 @@ def closed_rooms(
     min_area: int = 20,
     max_boxes: int = 3,
     mend: bool = True,
+    coverage: float = 1.0,
 ) -> np.ndarray:
     """Rooms the robot has seen whole: their boxes ``float [N, 4]`` in pixels.
 
@@ -311,7 +312,10 @@ def closed_rooms(
     around the component is measured (``min_ring`` of them: walls and shut doors, no unknown it could go on
     into) and none of it touches the map's border; its boxes are then the maximal rectangles covering it
     exactly (:func:`~boxmap.world.formats.common.decompose_region`, at most ``max_boxes``: one for a
-    rectangle, two for an L or T), the plans' own convention for rooms (:mod:`boxmap.world.generate`).
+    rectangle, two for an L or T), the plans' own convention for rooms (:mod:`boxmap.world.generate`);
+    with ``coverage < 1`` a room whose ``max_boxes`` rectangles cover that share of it is taken too (a
+    slanted wall is a staircase of boxes, and its corners stay uncovered). With ``mend`` the ring is
+    judged on :func:`mend_walls` of the map: a wall seen at a grazing angle has single unknown pixels.
     """
     from boxmap.world.formats.common import decompose_region
 
@@ -336,11 +340,11 @@ def closed_rooms(
         if area == bw * bh:
             out.append((x, y, x + bw, y + bh))
             continue
-        boxes = decompose_region(comp, max_boxes=max_boxes, coverage=1.0, min_side=1)
+        boxes = decompose_region(comp, max_boxes=max_boxes, coverage=coverage, min_side=1)
         cover = np.zeros_like(comp)
         for r0, c0, r1, c1 in boxes:
             cover[r0:r1, c0:c1] = True
-        if len(boxes) <= max_boxes and (cover == comp).all():  # exactly a union of maximal rectangles
+        if len(boxes) <= max_boxes and (cover & comp).sum() >= coverage * comp.sum():  # maximal rectangles
             out.extend((x - 1 + c0, y - 1 + r0, x - 1 + c1, y - 1 + r1) for r0, c0, r1, c1 in boxes)
     return np.asarray(out, dtype=np.float64).reshape(-1, 4)
 

@@ -204,3 +204,17 @@ def test_open_frontiers_are_the_ones_the_graph_does_not_explain():
     s.topo.rooms[a].exact = True
     assert goals() == [49]  # a room measured whole hides its shadows
     assert goals(unvisited=[np.array([36.0, 5, 65, 35])]) == []  # visiting that room will show the rest
+
+
+def test_a_frontier_at_the_laser_range_stays_open_under_a_box():
+    from boxmap.explore.strategies.greedy import GreedyStrategy
+    from boxmap.world.grid import FREE, UNKNOWN
+
+    grid = np.full((80, 80), UNKNOWN, np.uint8)
+    grid[10:70, 10:70] = FREE  # open space seen from (40, 40) as far as a 30 px laser reaches
+    s = GreedyStrategy(predictor="oracle")
+    s.topo = TopoGraph(grid.shape)
+    s.topo._add_room([10, 10, 71, 71])  # a box 97% known: its frontiers look like shadows ...
+    assert s._open_frontiers(grid) == []
+    assert s._open_frontiers(grid, poses=[(40, 40)], range_px=60.0) == []  # (seen from near: shadows)
+    assert len(s._open_frontiers(grid, poses=[(40, 40)], range_px=30.0)) == 1  # ... the laser ran out

@@ -592,19 +592,22 @@ class TopoGraph:
         return g
 
     # --- the whole map ---------------------------------------------------------------------------------
-    def consolidated(self, grid: np.ndarray, match_iou: float = 0.8,
-                     min_seen_free: float = 0.05) -> TopoGraph:
+    def consolidated(self, grid: np.ndarray, match_iou: float = 0.8, min_seen_free: float = 0.05,
+                     max_boxes: int = 16, coverage: float = 0.97) -> TopoGraph:
         """A copy of the graph checked once against a whole accumulated map ``grid`` (the episode's end).
 
         Per crop, :mod:`boxmap.refine` can only make a room exact when the crop shows it whole; here every
         room the map shows whole (:func:`boxmap.refine.closed_rooms` on the whole map, doors shut at their
-        measured openings) becomes exact: a stored box that matches one (IoU >= ``match_iou``) takes its
-        box and keeps its id and doors, the others are added; non-exact boxes are then trimmed out of the
-        exact ones (:func:`boxmap.refine.trim_out`) or dropped when mostly inside one or when less than
-        ``min_seen_free`` of what is left was seen free (the rule of the labels); every measured
-        opening between two rooms of the graph becomes a door (:func:`boxmap.refine.door_openings`, paired
-        by :func:`boxmap.refine._door_pair`) unless one joins them there already; then the same-room edges
-        and the door check are decided again. Boxes in unmeasured space stay what the network said.
+        measured openings; ``max_boxes`` and ``coverage`` as there) becomes exact: a stored box that
+        matches one (IoU >= ``match_iou``) takes its box and keeps its id and doors, the others are added;
+        non-exact boxes are then trimmed out of the exact ones (:func:`boxmap.refine.trim_out`) or dropped
+        when mostly inside one or when less than ``min_seen_free`` of what is left was seen free (the rule
+        of the labels); every measured opening between two rooms of the graph becomes a door
+        (:func:`boxmap.refine.door_openings`, paired by :func:`boxmap.refine._door_pair`) unless one joins
+        them there already; then the same-room edges and the door check are decided again. Boxes in
+        unmeasured space stay what the network said. Up to 16 boxes covering 97% of a room are accepted
+        here (a crop takes 3, exactly): a slanted wall of a real plan is a staircase (HouseExpo, 8 plans
+        x 3: SSIM 0.766 with 3 exact boxes, 0.925 with 8 at 95%, 0.935 with 16 at 97%).
         """
         import copy
 
@@ -615,7 +618,7 @@ class TopoGraph:
             raise ValueError(f"map shape {grid.shape} is not the graph's {tuple(self.shape)}")
         g = copy.deepcopy(self)
         dboxes, axes, walls = door_openings(grid)
-        closed = closed_rooms(grid, walls)
+        closed = closed_rooms(grid, walls, max_boxes=max_boxes, coverage=coverage)
         exact_ids = []
         for c in closed:
             ids = [k for k in g.rooms if k not in exact_ids]

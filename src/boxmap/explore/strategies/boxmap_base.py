@@ -107,6 +107,8 @@ class TopoStrategy:
     (:meth:`boxmap.graph.topo.TopoGraph.consolidated`): rooms seen whole become exact, measured openings
     doors (validation: SSIM 0.941 -> 0.983, Hamming 3.3% -> 0.9%). False: the graph as the last crop
     prediction left it."""
+    final_kwargs: dict = field(default_factory=dict)
+    """Keywords of :meth:`~boxmap.graph.topo.TopoGraph.consolidated` (e.g. ``max_boxes``, ``coverage``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
     name: str = "greedy"
@@ -144,7 +146,7 @@ class TopoStrategy:
     def final_graph(self) -> TopoGraph:
         """Ĝ^topo at the end of the episode (consolidated on the accumulated map with ``final_refine``)."""
         if self.final_refine and self._grid is not None:
-            return self.topo.consolidated(self._grid)
+            return self.topo.consolidated(self._grid, **self.final_kwargs)
         return self.topo
 
     def map_estimate(self) -> np.ndarray:
@@ -257,7 +259,7 @@ class TopoStrategy:
         from boxmap.plan import frontier_rewards
 
         grid = state.map.grid
-        frontiers = self._open_frontiers(grid)
+        frontiers = self._open_frontiers(grid, (), state.visited, self._range_px(state))
         if not frontiers:
             return stop
         rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=self.finish_lam, radius_px=64.0)
@@ -267,13 +269,16 @@ class TopoStrategy:
         d.info.update(goal_kind="frontier (graph exhausted)")
         return d
 
+    def _range_px(self, state) -> float:
+        return float(state.config.max_range) / float(self.world.spec.resolution)
+
     def _tour_frontier(self, state, costs: np.ndarray, past: np.ndarray, unvisited) -> tuple | None:
         """``(cell, path length)`` of the nearest reachable open frontier (:meth:`_open_frontiers`, rooms
         still to visit hiding theirs) not measured from yet, or None."""
         from boxmap.explore.strategies.frontier import _reachable_cell
 
         best = None
-        for f in self._open_frontiers(state.map.grid, unvisited):
+        for f in self._open_frontiers(state.map.grid, unvisited, state.visited, self._range_px(state)):
             cell = _reachable_cell(f.cells, f.goal, costs)
             if cell is None:
                 continue
@@ -284,12 +289,15 @@ class TopoStrategy:
                 best = (cell, c)
         return best
 
-    def _open_frontiers(self, grid: np.ndarray, unvisited=()) -> list:
+    def _open_frontiers(self, grid: np.ndarray, unvisited=(), poses=(),
+                        range_px: float | None = None) -> list:
         """Frontiers of at least ``finish_min_frontier`` cells that the graph does not explain: not inside
         an exact room, not deeper than ``finish_edge_px`` inside a room box known for
         ``finish_known_share`` (a shadow in a room already seen; new rooms lie beyond the rooms' walls, and
         a doorway not yet seen through is a frontier on a room's edge), and not within ``finish_edge_px``
-        of a box in ``unvisited`` (visiting that room will show it)."""
+        of a box in ``unvisited`` (visiting that room will show it). A frontier where the laser ran out of
+        range (within 3 px of ``range_px`` from every pose of ``poses``) is open space, whatever the boxes
+        say, unless a room measured whole holds it."""
         from boxmap.plan import find_frontiers
 
         frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
@@ -298,16 +306,24 @@ class TopoStrategy:
         known = [float((grid[box_cells(r.box, grid.shape)] != UNKNOWN).mean()) if not r.exact else 1.0
                  for r in rooms]
         pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
+        far = np.array(poses, dtype=np.float64).reshape(-1, 2)
+
+        def out_of_range(f) -> bool:
+            if range_px is None or not len(far):
+                return False
+            d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - far[None]).transpose(2, 0, 1))
+            return bool((d.min(axis=1) >= range_px - 3.0).any())
 
         def hidden(f) -> bool:
             uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
             if any(point_in_box(uv, b) for b in pending):
                 return True
+            if any(r.exact and point_in_box(uv, r.box) for r in rooms):
+                return True
+            if out_of_range(f):
+                return False
             for r, kn in zip(rooms, known, strict=True):
-                if r.exact:
-                    if point_in_box(uv, r.box):
-                        return True
-                elif point_in_box(uv, r.box + np.array([m, m, -m, -m])):
+                if not r.exact and point_in_box(uv, r.box + np.array([m, m, -m, -m])):
                     if kn >= self.finish_known_share:
                         return True
             return False
