@@ -299,11 +299,16 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
                 if not path.is_file():
                     pred = predictor if predictor is not None or s not in _model_strategies() else \
                         make_predictor(weights, threshold, use_oracle)
-                    _, res, _ = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
-                                        keep_snapshots=True)
-                    progression_fig4(res, world, path)
+                    _, res, strat = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
+                                            keep_snapshots=True)
+                    progression_fig4(res, world, path, final_graph=_final_graph(strat))
                 figs[f"progression_{s}"] = path
     return ordered, summary, figs
+
+
+def _final_graph(strat):
+    """The graph strategies' final map (a TopoGraph), None for the others."""
+    return strat.final_graph() if hasattr(strat, "final_graph") else None
 
 
 def _model_strategies():

@@ -72,10 +72,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "episode.json").write_text(json.dumps(res.to_json(), indent=1))
-    progression_fig4(res, world, out / "progression.png")
+    from boxmap.explore.metrics import episode_metrics
+
+    final = strategy.map_estimate() if hasattr(strategy, "map_estimate") else None
+    metrics = episode_metrics(res, world, final)
+    (out / "episode.json").write_text(json.dumps({**res.to_json(), "metrics": metrics}, indent=1))
+    graph = strategy.final_graph() if hasattr(strategy, "final_graph") else None
+    progression_fig4(res, world, out / "progression.png", final_graph=graph)
     print(
         f"{res.strategy}: {res.steps} steps, {res.updates} updates, coverage {res.coverage:.1%}, "
+        f"SSIM {metrics['ssim']:.3f}, Hamming {metrics['hamming']:.1%}, success {metrics['success']:.3f}, "
         f"stop {res.stop_reason} -> {out}/episode.json, {out}/progression.png"
     )
     return 0

@@ -43,8 +43,10 @@ def _rect(ax, b, color, lw=1.2, fill=False, alpha=1.0, scale=1.0):
                            facecolor=color if fill else "none", lw=lw, alpha=alpha))
 
 
-def progression_fig4(result, world, out: str | Path, max_cols: int = 6) -> Path:
-    """Write the progression PNG of one episode (see the module docstring)."""
+def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_graph=None) -> Path:
+    """Write the progression PNG of one episode (see the module docstring). With ``final_graph`` (a
+    :class:`~boxmap.graph.topo.TopoGraph`: the graph strategies' final map) a last column shows it
+    (rooms measured whole outlined in red) above the ground truth with the whole trail."""
     snaps = result.snapshots
     kind = snaps[0].info.get("kind") if snaps and snaps[0].info else None
     if kind not in ("topo", "frontier_nn"):
@@ -53,7 +55,8 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6) -> Path:
     drawable = [k for k, s in enumerate(snaps) if s.info]  # the last update of a capped episode has none
     idx = [drawable[i] for i in _pick(len(drawable), max_cols)]
     rows = 5
-    fig, axes = plt.subplots(rows, len(idx), figsize=(2.3 * len(idx), 2.3 * rows), dpi=100, squeeze=False)
+    ncol = len(idx) + (final_graph is not None)
+    fig, axes = plt.subplots(rows, ncol, figsize=(2.3 * ncol, 2.3 * rows), dpi=100, squeeze=False)
     trail = np.array(result.poses)
     s_crop = 128
     for col, k in enumerate(idx):
@@ -106,6 +109,17 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6) -> Path:
         ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=6)
         ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=5)
         axes[0, col].set_title(f"update {s.update}", fontsize=8)
+    if final_graph is not None:
+        for r in range(3):
+            axes[r, -1].axis("off")
+        ax = axes[3, -1]
+        ax.imshow(map_image(final_graph.render(world.occupancy.shape)), interpolation="nearest")
+        for r in final_graph.rooms.values():
+            _rect(ax, r.box, "red" if r.exact else "tab:orange", 0.9)
+        ax.set_title("final map", fontsize=8)
+        ax = axes[4, -1]
+        ax.imshow(map_image(world.occupancy), interpolation="nearest")
+        ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
     labels = (["graph as map" if kind == "topo" else "accumulated map", "scan", "predicted boxes",
                "plan" if kind == "topo" else "completion + frontiers", "ground truth"])
     for r, lab in enumerate(labels):
