@@ -74,10 +74,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     from boxmap.explore.metrics import episode_metrics
 
-    final = strategy.map_estimate() if hasattr(strategy, "map_estimate") else None
+    graph = strategy.final_graph() if hasattr(strategy, "final_graph") else None
+    final = graph.render() if graph is not None else getattr(strategy, "map_estimate", lambda: None)()
     metrics = episode_metrics(res, world, final)
     (out / "episode.json").write_text(json.dumps({**res.to_json(), "metrics": metrics}, indent=1))
-    graph = strategy.final_graph() if hasattr(strategy, "final_graph") else None
     progression_fig4(res, world, out / "progression.png", final_graph=graph)
     print(
         f"{res.strategy}: {res.steps} steps, {res.updates} updates, coverage {res.coverage:.1%}, "
