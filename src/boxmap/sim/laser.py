@@ -25,8 +25,11 @@ Ray semantics (shared with :func:`boxmap.sim.reference.reference_scan`, which ch
 * Noise (``noise_std > 0``): ``N(0, noise_std)`` metres is added to the range of every *hit* beam, which
   is then clipped to ``[0, max_range]``. The map marks FREE the cells the ray enters at a distance up to
   the noisy range, but never the true hit cell or anything behind it (so noise never opens a wall), and
-  OCCUPIED the cell that holds the noisy end point (when it is inside the grid). One normal is drawn per
-  beam (hit or not), so the same generator state gives the same scan.
+  OCCUPIED the true hit cell when the error is under half a cell, else the cell that holds the noisy end
+  point (when it is inside the grid). The raster's walls lie on cell boundaries, so without the half-cell
+  rule any negative error, however small, would put the end point in the free cell before the wall: half
+  the beams of a 1 cm noise would draw a wall one cell into the room. One normal is drawn per beam (hit
+  or not), so the same generator state gives the same scan.
 """
 
 from __future__ import annotations
@@ -185,13 +188,18 @@ def _scan_kernel(
                     t = tmax
             if mark:
                 _walk(win, lwin, stride, lin0, u0, v0, i0, j0, dx, dy, t, True)
-                ei = int(math.floor(v0 + t * dy))
-                ej = int(math.floor(u0 + t * dx))
-                e = -1
-                if ei >= wr0 and ei < wr1 and ej >= wc0 and ej < wc1:
-                    e = (ei - wr0) * stride + (ej - wc0)
-                occ_lin[k, 0] = e
-                occ_lin[k, 1] = e
+                if hit and abs(noise_px[k]) < 0.5:
+                    # an error under half a cell: the grid cannot tell, the wall cell stays the hit cell
+                    occ_lin[k, 0] = l1
+                    occ_lin[k, 1] = l2
+                else:
+                    ei = int(math.floor(v0 + t * dy))
+                    ej = int(math.floor(u0 + t * dx))
+                    e = -1
+                    if ei >= wr0 and ei < wr1 and ej >= wc0 and ej < wc1:
+                        e = (ei - wr0) * stride + (ej - wc0)
+                    occ_lin[k, 0] = e
+                    occ_lin[k, 1] = e
         r = t * res
         if r > max_range:
             r = max_range
