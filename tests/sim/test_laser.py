@@ -283,6 +283,15 @@ def test_noise_under_half_a_cell_keeps_walls_on_the_walls():
     assert (occ[big == OCCUPIED] == FREE).any()
 
 
+def test_the_robot_cell_is_never_a_wall_however_noisy():
+    occ = room(20, 20)
+    pose = (1.5, 10.5)  # in the cell next to the west wall: short readings end in the robot's cell
+    laser = Laser(noise_std=0.3)  # 2 px
+    for seed in range(20):
+        m = laser.scan_world(occ, pose, rng=np.random.default_rng(seed))[1]
+        assert m[10, 1] == FREE
+
+
 # --- validation -------------------------------------------------------------------------------------
 def test_pose_and_argument_validation():
     occ = room(10, 10)

@@ -26,7 +26,8 @@ Ray semantics (shared with :func:`boxmap.sim.reference.reference_scan`, which ch
   is then clipped to ``[0, max_range]``. The map marks FREE the cells the ray enters at a distance up to
   the noisy range, but never the true hit cell or anything behind it (so noise never opens a wall), and
   OCCUPIED the true hit cell when the error is under half a cell, else the cell that holds the noisy end
-  point (when it is inside the grid). The raster's walls lie on cell boundaries, so without the half-cell
+  point (when it is inside the grid), but never the robot's own cell (a reading that short is below any
+  laser's minimum range). The raster's walls lie on cell boundaries, so without the half-cell
   rule any negative error, however small, would put the end point in the free cell before the wall: half
   the beams of a 1 cm noise would draw a wall one cell into the room. One normal is drawn per beam (hit
   or not), so the same generator state gives the same scan.
@@ -214,7 +215,7 @@ def _scan_kernel(
         if hits[k]:
             for q in range(2):
                 e = occ_lin[k, q]
-                if e >= 0 and win[e] != 3:
+                if e >= 0 and e != lin0 and win[e] != 3:  # the robot stands on its cell: never a wall
                     lwin[e] = 2
     # copy the window (inside the grid) into the output frame
     OH = out.shape[0]
