@@ -8,7 +8,7 @@ eval:
   n_starts: 3            # random starts per plan (the same for every strategy)
   strategies: [greedy, rh, frontier, frontier_nn, hybrid, oracle]   # also: greedy_gt, rh_gt
   weights: null          # weights file or Lightning checkpoint; null: boxmap/assets/boxmap_small.pt
-  predictor: model       # model | oracle (ground-truth crop boxes for every model strategy)
+  predictor: model       # model | oracle (ground-truth crop boxes) | none (no boxes: measurements alone)
   threshold: 0.5         # existence probability of kept boxes
   workers: 1             # parallel episode processes (each loads the model)
   torch_threads: 1       # torch threads per process (batch-1 inference is fastest on one)

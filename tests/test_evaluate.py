@@ -91,3 +91,17 @@ def test_generated_plans_come_from_the_split_asked_for():
     assert [n for n, _ in val] == ["gen-1000000-5", "gen-1000001-5"]
     with pytest.raises(BoxMapError, match="eval.split"):
         ev.load_plans(None, 2, split="tset")
+
+
+def test_predictor_kinds_and_a_bad_one():
+    import numpy as np
+    import pytest
+
+    from boxmap.errors import BoxMapError
+
+    none = ev.make_predictor(kind="none")
+    pred = none.predict(np.zeros((2, 128, 128), np.float32), (64, 64))
+    assert len(pred.room_boxes) == 0 and len(pred.door_boxes) == 0
+    assert ev.make_predictor(kind="oracle") == "oracle"
+    with pytest.raises(BoxMapError, match="eval.predictor"):
+        ev.make_predictor(kind="orcale")

@@ -112,11 +112,11 @@ def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, exp
 _WORKER: dict = {}
 
 
-def _worker_init(weights, threshold, use_oracle):
+def _worker_init(weights, threshold, kind):
     import torch
 
     torch.set_num_threads(1)
-    _WORKER["predictor"] = make_predictor(weights, threshold, use_oracle, needed=True)
+    _WORKER["predictor"] = make_predictor(weights, threshold, kind, needed=True)
 
 
 def _worker_run(task):
@@ -127,13 +127,23 @@ def _worker_run(task):
     return row, res.to_json()
 
 
-def make_predictor(weights=None, threshold: float = 0.5, use_oracle: bool = False, needed: bool = True):
-    """The strategies' predictor: ``"oracle"``, the model (``weights`` or the shipped file), or None."""
-    if use_oracle:
+PREDICTORS = ("model", "oracle", "none")
+
+
+def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", needed: bool = True):
+    """The strategies' predictor (``kind``): the model (``weights`` or the shipped file), ``"oracle"``
+    (ground-truth boxes), ``"none"`` (no boxes: what measurements alone give, an ablation), or None when
+    no strategy needs one."""
+    if kind not in PREDICTORS:
+        raise BoxMapError(f"eval.predictor must be one of {', '.join(PREDICTORS)}, got {kind!r}")
+    if kind == "oracle":
         return "oracle"
     if not needed:
         return None
-    from boxmap.graph.predictors import ModelPredictor, load_predictor
+    from boxmap.graph.predictors import ModelPredictor, NullPredictor, load_predictor
+
+    if kind == "none":
+        return NullPredictor()
 
     return ModelPredictor(load_predictor(weights, threshold=threshold))
 
@@ -215,7 +225,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
 # --------------------------------------------------------------------------------------------------------
 def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
                    strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
-                   threshold: float = 0.5, use_oracle: bool = False, progress: bool = True,
+                   threshold: float = 0.5, kind: str = "model", progress: bool = True,
                    figures: bool = True) -> tuple[list[dict], dict, dict]:
     """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given.
 
@@ -260,7 +270,7 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
 
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
-                                 initargs=(weights, threshold, use_oracle)) as ex:
+                                 initargs=(weights, threshold, kind)) as ex:
             futs = {ex.submit(_worker_run, (*t, explore, strategy_kwargs, base_seed)): t for t in todo}
             from concurrent.futures import as_completed
 
@@ -298,7 +308,7 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
                 path = out / f"progression_{s}.png"
                 if not path.is_file():
                     pred = predictor if predictor is not None or s not in _model_strategies() else \
-                        make_predictor(weights, threshold, use_oracle)
+                        make_predictor(weights, threshold, kind)
                     _, res, strat = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
                                             keep_snapshots=True)
                     progression_fig4(res, world, path, final_graph=_final_graph(strat))
@@ -329,14 +339,14 @@ def evaluate(cfg) -> dict:
     if bad:
         raise BoxMapError(f"unknown strategies {bad} (known: {', '.join(STRATEGIES)})")
     needs = any(s in NEEDS_MODEL for s in strategies)
-    use_oracle = str(e.get("predictor", "model")) == "oracle"
+    kind = str(e.get("predictor", "model"))
     workers = int(e.get("workers", 1) or 1)
-    if needs and not use_oracle:
+    if needs and kind == "model":
         import torch
 
         torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
     # loaded here even with workers (they load their own): a missing weights file fails at once
-    predictor = make_predictor(e.get("weights"), float(e.threshold), use_oracle, needed=needs)
+    predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs)
     plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
                        str(e.get("split", "test")))
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
@@ -345,7 +355,7 @@ def evaluate(cfg) -> dict:
     rows, summary, _ = evaluate_plans(
         plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,
         base_seed=int(e.get("seed", 0)), workers=workers, weights=e.get("weights"),
-        threshold=float(e.threshold), use_oracle=use_oracle, progress=bool(e.get("progress", True)),
+        threshold=float(e.threshold), kind=kind, progress=bool(e.get("progress", True)),
         figures=bool(e.get("figures", True)),
     )
     print((out / "table.md").read_text())

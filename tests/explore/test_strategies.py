@@ -10,7 +10,7 @@ from boxmap.explore.strategies import make_strategy
 from boxmap.explore.strategies.oracle import gtsp_tour
 from boxmap.explore.strategies.tours import greedy_tour, held_karp, tour_cost
 from boxmap.graph import build_nav
-from boxmap.graph.predictors import OraclePredictor
+from boxmap.graph.predictors import NullPredictor, OraclePredictor
 from boxmap.graph.topo import TopoGraph
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
@@ -145,21 +145,11 @@ def test_cli_graph_strategy_and_missing_weights(tmp_path, capsys):
     assert rc == 2 and len(err) == 1 and "none.pt" in err[0]
 
 
-class BlindPredictor:
-    """A network that never sees a room: the graph stays empty."""
-
-    def predict(self, inputs, pose_rc):
-        from boxmap.predict import CropPrediction
-
-        z4, z2 = np.zeros((0, 4), np.float32), np.zeros((0, 2), np.int64)
-        return CropPrediction(z4, np.zeros(0, np.float32), z4, z2, np.zeros(0, np.float32))
-
-
 def test_with_no_room_left_in_the_graph_the_robot_finishes_on_frontiers(world):
-    stuck = run_episode(world, make_strategy("greedy", predictor=BlindPredictor(), finish_frontiers=False),
+    stuck = run_episode(world, make_strategy("greedy", predictor=NullPredictor(), finish_frontiers=False),
                         seed=3, keep_snapshots=False)
     assert stuck.stop_reason == "done" and stuck.updates == 1 and stuck.coverage < 0.6
-    res = run_episode(world, make_strategy("greedy", predictor=BlindPredictor()), seed=3,
+    res = run_episode(world, make_strategy("greedy", predictor=NullPredictor()), seed=3,
                       keep_snapshots=False)
     assert res.coverage > 0.8 and res.updates > 1  # it looked until no doorway-sized frontier was left
 
@@ -167,7 +157,7 @@ def test_with_no_room_left_in_the_graph_the_robot_finishes_on_frontiers(world):
 def test_the_final_map_is_the_graph_checked_on_the_whole_map(world):
     from boxmap.explore.metrics import hamming
 
-    strat = make_strategy("greedy", predictor=BlindPredictor(), refine=False)
+    strat = make_strategy("greedy", predictor=NullPredictor(), refine=False)
     res = run_episode(world, strat, seed=3, keep_snapshots=False)
     assert not strat.topo.rooms  # the network never predicted a room, nor refined one in ...
     assert hamming(strat.topo.render(), world.occupancy) > 0.5

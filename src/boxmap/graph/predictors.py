@@ -1,4 +1,4 @@
-"""Crop predictors for the graph strategies: the trained network, or a ground-truth "oracle" stand-in.
+"""Crop predictors for the graph strategies: the trained network, a ground-truth "oracle" stand-in, or none.
 
 Both answer ``predict(inputs [2, S, S], pose_rc) -> CropPrediction`` (boxes normalised over the crop,
 ``door_rooms`` indexing ``room_boxes``), so a strategy does not care which it holds.
@@ -62,6 +62,16 @@ def _point_box(c, b) -> float:
     dx = max(b[0] - c[0], 0.0, c[0] - b[2])
     dy = max(b[1] - c[1], 0.0, c[1] - b[3])
     return float(np.hypot(dx, dy))
+
+
+class NullPredictor:
+    """Predicts no room and no door: with refinement on, the graph is what the measurements alone give
+    (rooms seen whole, doors seen through, placeholder rooms behind them), the ablation that shows what the
+    network adds (``eval.predictor=none``)."""
+
+    def predict(self, inputs, pose_rc) -> CropPrediction:
+        z4, z2 = np.zeros((0, 4), np.float32), np.zeros((0, 2), np.int64)
+        return CropPrediction(z4, np.zeros(0, np.float32), z4, z2, np.zeros(0, np.float32))
 
 
 class ModelPredictor:
