@@ -90,23 +90,23 @@ def episode_path(out: Path, plan: str, j: int, strategy: str) -> Path:
 
 def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, explore: dict | None = None,
             strategy_kwargs: dict | None = None, base_seed: int = 0, keep_snapshots: bool = False):
-    """One episode -> ``(row, EpisodeResult, strategy object)``."""
+    """One episode -> ``(row, EpisodeResult, final graph)`` (the graph: None but for graph strategies)."""
     from boxmap.explore.episode import ExploreConfig, run_episode
     from boxmap.explore.metrics import episode_metrics
-    from boxmap.explore.strategies import make_strategy
+    from boxmap.explore.strategies import final_map, make_strategy
 
     kw = dict((strategy_kwargs or {}).get(strategy, {}) or {})
     strat = make_strategy(strategy, predictor=predictor, **kw)
     seed = episode_seed(base_seed, k, j)
     cfg = ExploreConfig(**(explore or {}))
     res = run_episode(world, strat, seed=seed, config=cfg, plan_name=plan_name, keep_snapshots=keep_snapshots)
-    final = strat.map_estimate() if hasattr(strat, "map_estimate") else None
+    graph, final = final_map(strat)
     m = episode_metrics(res, world, final)
     row = {"plan": plan_name, "plan_index": k, "start_index": j, "seed": seed, "strategy": strategy, **m,
            "coverage": float(res.coverage), "stop_reason": res.stop_reason,
            "distance_m": float(res.distance_m),
            "wall_s": float(res.wall_s)}
-    return row, res, strat
+    return row, res, graph
 
 
 _WORKER: dict = {}
@@ -309,16 +309,11 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
                 if not path.is_file():
                     pred = predictor if predictor is not None or s not in _model_strategies() else \
                         make_predictor(weights, threshold, kind)
-                    _, res, strat = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
+                    _, res, graph = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
                                             keep_snapshots=True)
-                    progression_fig4(res, world, path, final_graph=_final_graph(strat))
+                    progression_fig4(res, world, path, final_graph=graph)
                 figs[f"progression_{s}"] = path
     return ordered, summary, figs
-
-
-def _final_graph(strat):
-    """The graph strategies' final map (a TopoGraph), None for the others."""
-    return strat.final_graph() if hasattr(strat, "final_graph") else None
 
 
 def _model_strategies():

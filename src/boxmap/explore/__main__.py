@@ -73,9 +73,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     from boxmap.explore.metrics import episode_metrics
+    from boxmap.explore.strategies import final_map
 
-    graph = strategy.final_graph() if hasattr(strategy, "final_graph") else None
-    final = graph.render() if graph is not None else getattr(strategy, "map_estimate", lambda: None)()
+    graph, final = final_map(strategy)
     metrics = episode_metrics(res, world, final)
     (out / "episode.json").write_text(json.dumps({**res.to_json(), "metrics": metrics}, indent=1))
     progression_fig4(res, world, out / "progression.png", final_graph=graph)

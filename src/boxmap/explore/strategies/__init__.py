@@ -75,3 +75,15 @@ __all__ = [
     "TopoStrategy",
     "make_strategy",
 ]
+
+
+def final_map(strategy):
+    """``(graph, map)`` an episode ends with: the graph strategies' final :class:`~boxmap.graph.topo.
+    TopoGraph` (consolidated once) and its rendering; ``(None, map_estimate())`` for a strategy with its own
+    map estimate (the oracle); ``(None, None)`` where the accumulated map is the estimate."""
+    if hasattr(strategy, "final_graph"):
+        graph = strategy.final_graph()
+        return graph, graph.render()
+    if hasattr(strategy, "map_estimate"):
+        return None, strategy.map_estimate()
+    return None, None
