@@ -29,14 +29,18 @@ from pathlib import Path
 
 import numpy as np
 
+import boxmap
 from boxmap import cli
+from boxmap.data.shards import MANIFEST, SHARD_GLOB, ShardWriter
+from boxmap.data.stream import episode_samples
 from boxmap.errors import BoxMapError
+from boxmap.explore.episode import ExploreConfig
+from boxmap.world.plans import SPLITS, PlanSource
 
 _STATE: dict = {}
 
 
 def _init(cfg: dict) -> None:
-    from boxmap.data.stream import PlanSource
 
     _STATE["cfg"] = cfg
     _STATE["source"] = PlanSource(n_plans=cfg["plans"], seed_start=cfg["seed_start"], n_rooms=cfg["n_rooms"])
@@ -44,8 +48,6 @@ def _init(cfg: dict) -> None:
 
 def _explore_plan(k: int) -> tuple[dict, list[dict]]:
     """All samples of plan ``k`` (every start), as ``ExplorationCrops`` draws them in epoch 0."""
-    from boxmap.data.stream import episode_samples
-
     cfg, source = _STATE["cfg"], _STATE["source"]
     plan = source.get(k)
     samples: list[dict] = []
@@ -66,15 +68,12 @@ def package_version() -> str:
     try:
         return version("boxmap")
     except PackageNotFoundError:
-        import boxmap
 
         return str(getattr(boxmap, "__version__", "unknown"))
 
 
 def prepare_out(out: Path, overwrite: bool) -> None:
     """Refuse a folder holding shards unless ``overwrite``; then delete only the old shards."""
-    from boxmap.data.shards import MANIFEST, SHARD_GLOB
-
     if out.exists() and not out.is_dir():
         raise BoxMapError(f"{out}: exists and is not a folder")
     old = sorted(out.glob(SHARD_GLOB)) if out.is_dir() else []
@@ -108,10 +107,6 @@ def build(
     command: str | None = None,
 ) -> dict:
     """Build a shard folder; return its manifest (see the module docstring)."""
-    from boxmap.data.shards import ShardWriter
-    from boxmap.data.stream import SPLITS
-    from boxmap.explore.episode import ExploreConfig
-
     if split not in SPLITS:
         raise BoxMapError(f"--split must be one of {sorted(SPLITS)}, got {split!r}")
     lo, hi = (int(v) for v in n_rooms)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from boxmap import cli
+from boxmap.data.shards import MANIFEST, decode_shard, load_arrays, read_manifest, verify_checksums
 from boxmap.errors import FormatError
 
 
@@ -28,8 +29,6 @@ def _summary(values) -> dict:
 
 def shard_stats(folder: str | Path) -> dict:
     """Counts and shares of a shard folder, checksums verified (:class:`FormatError` if not)."""
-    from boxmap.data.shards import MANIFEST, decode_shard, load_arrays, read_manifest, verify_checksums
-
     folder = Path(folder)
     m = read_manifest(folder)
     n_checked = verify_checksums(folder, m)

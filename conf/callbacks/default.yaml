@@ -14,7 +14,7 @@ progress_bar:
   refresh_rate: 10
 # a small exploration evaluation (validation plans) logged to TensorBoard: explore/table, explore/<strategy>/*
 exploration_eval:
-  _target_: boxmap.lit.callbacks.ExplorationEvalCallback
+  _target_: boxmap.training.callbacks.ExplorationEvalCallback
   every_n_val: 4
   n_plans: 2
   n_starts: 1

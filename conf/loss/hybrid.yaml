@@ -1,5 +1,5 @@
 # matched warm start, then the TSDF terms take over
-_target_: boxmap.losses.BoxMapCriterion
+_target_: boxmap.objectives.losses.BoxMapCriterion
 mode: hybrid
 gamma_px: ${model.gamma_px}
 weights:

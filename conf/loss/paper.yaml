@@ -1,5 +1,5 @@
 # the paper's label-free objective: L_TSDF (L2 + wall + diamond door) + L_IoU + L_Gate
-_target_: boxmap.losses.BoxMapCriterion
+_target_: boxmap.objectives.losses.BoxMapCriterion
 mode: paper
 gamma_px: ${model.gamma_px}
 weights:

@@ -1,5 +1,5 @@
 # ~1 M parameters: fast on CPU (DESIGN.md prototype sizes)
-_target_: boxmap.lit.BoxMapLitModule
+_target_: boxmap.training.BoxMapLitModule
 name: small
 gamma_px: 4.0
 image_every_n_steps: 200
@@ -27,7 +27,7 @@ optimizer:
   lr: 3.0e-4
   weight_decay: 1.0e-4
 scheduler:
-  _target_: boxmap.lit.schedules.warmup_cosine
+  _target_: boxmap.training.schedules.warmup_cosine
   _partial_: true
   total_steps: ${trainer.max_steps}
   warmup_steps: 100

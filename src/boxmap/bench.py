@@ -12,6 +12,13 @@ import sys
 from collections.abc import Sequence
 
 from boxmap import cli
+from boxmap.benches.data import bench_data
+from boxmap.benches.model import bench_model
+from boxmap.benches.pathing import bench_plan
+from boxmap.benches.sim import bench_sim
+from boxmap.world.formats import read_plan
+from boxmap.world.generate import generate
+from boxmap.world.raster import rasterize
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -53,15 +60,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
     if args.what == "sim":
-        from boxmap.sim.bench import bench_sim
-        from boxmap.world.raster import rasterize
 
         if args.plan:
-            from boxmap.world.formats import read_plan
 
             plan = read_plan(args.plan)
         else:
-            from boxmap.world.generate import generate
 
             plan = generate(0, 5)
         world = rasterize(plan)
@@ -75,15 +78,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         res = {"plan": plan.name, "grid": list(world.occupancy.shape), **res}
     elif args.what == "plan":
-        from boxmap.plan.bench import bench_plan
 
         res = bench_plan(size=args.size, seed=args.seed)
     elif args.what == "data":
-        from boxmap.data.bench import bench_data
 
         res = bench_data(seconds=args.seconds, batch=args.batch, threads=args.threads, model=args.model)
     else:
-        from boxmap.model.bench import bench_model
 
         res = bench_model(tuple(args.models), train_batch=args.batch)
     print(json.dumps(res))

@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from boxmap.data.selfpred import RolloutModel, SelfPredictionCrops
-from boxmap.data.stream import PlanSource
 from boxmap.model import BoxMapNet
+from boxmap.world.plans import PlanSource
 
 
 def tiny_weights(path, seed=0):

@@ -10,8 +10,9 @@ from torch.utils.data import DataLoader
 
 from boxmap.data.datamodule import BoxMapDataModule
 from boxmap.data.shards import MANIFEST, ShardDataset
-from boxmap.data.stream import SPLITS, ExplorationCrops, PlanSource, collate
+from boxmap.data.stream import ExplorationCrops, collate
 from boxmap.errors import FormatError
+from boxmap.world.plans import SPLITS, PlanSource
 from data_pipeline import build
 
 TINY = ["--split", "val", "--plans", "2", "--rooms", "3", "3", "--max-updates", "3", "--no-progress"]
@@ -123,7 +124,7 @@ def test_datamodule_reads_shards(folders):
 
 
 def test_bench_data_smoke():
-    from boxmap.data.bench import bench_data
+    from boxmap.benches.data import bench_data
 
     res = bench_data(seconds=0.2, batch=2, train_steps=1, keep=8, shard_size=4, n_rooms=(3, 3), max_updates=3)
     for k in ("stream_samples_per_s_per_worker", "shard_samples_per_s", "train_samples_per_s_small",

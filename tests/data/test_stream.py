@@ -4,7 +4,8 @@ import torch
 from torch.utils.data import DataLoader
 
 from boxmap.data.augment import random_dihedral, transform_boxes, transform_image
-from boxmap.data.stream import SPLITS, ExplorationCrops, PlanSource, collate
+from boxmap.data.stream import ExplorationCrops, collate
+from boxmap.world.plans import SPLITS, PlanSource
 
 
 def small_stream(**kw):

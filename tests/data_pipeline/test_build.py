@@ -9,7 +9,7 @@ import pytest
 
 from boxmap import cli
 from boxmap.data.shards import MANIFEST, ShardDataset, sha256_of
-from boxmap.data.stream import SPLITS
+from boxmap.world.plans import SPLITS
 from data_pipeline import build, stats
 
 TINY = ["--split", "val", "--plans", "2", "--rooms", "3", "3", "--max-updates", "3", "--shard-size", "4",

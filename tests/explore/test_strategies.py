@@ -9,9 +9,9 @@ from boxmap.explore.episode import run_episode
 from boxmap.explore.strategies import make_strategy
 from boxmap.explore.strategies.oracle import gtsp_tour
 from boxmap.explore.strategies.tours import greedy_tour, held_karp, tour_cost
-from boxmap.graph import build_nav
-from boxmap.graph.predictors import NullPredictor, OraclePredictor
-from boxmap.graph.topo import TopoGraph
+from boxmap.mapping import build_nav
+from boxmap.mapping.predictors import NullPredictor, OraclePredictor
+from boxmap.mapping.topo import TopoGraph
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
 
@@ -92,7 +92,7 @@ class BogusPredictor(OraclePredictor):
 
     def predict(self, inputs, pose_rc):
         p = super().predict(inputs, pose_rc)
-        from boxmap.graph.topo import world_to_crop
+        from boxmap.mapping.topo import world_to_crop
 
         extra = np.clip(world_to_crop(np.array([[0.0, 0.0, 3.0, 3.0]]), pose_rc), 0, 1).astype(np.float32)
         p.room_boxes = np.concatenate([p.room_boxes, extra])

@@ -33,7 +33,7 @@ def make_plan(rng: np.random.Generator, three_rooms: bool = True) -> Floorplan:
 
 
 def plan_target(plan: Floorplan, gamma_px: float = 4.0) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-    """Network input ``[2, 128, 128]`` and the target dict of :mod:`boxmap.losses`."""
+    """Network input ``[2, 128, 128]`` and the target dict of :mod:`boxmap.objectives.losses`."""
     r = rasterize(plan, GridSpec((SIZE, SIZE), RES, (0.0, 0.0)))
     chan = torch.from_numpy(occupancy_to_channel(r.occupancy))
     x = torch.stack([chan, chan])

@@ -1,6 +1,6 @@
 import torch
 
-from boxmap.boxes.ops import door_boxes_from_edges
+from boxmap.geometry.boxes import door_boxes_from_edges
 from boxmap.model import BoxMapNet
 
 

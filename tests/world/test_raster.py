@@ -8,7 +8,7 @@ from boxmap.world.raster import grid_for, rasterize, tsdf_from_occupancy
 
 
 def analytic_box_tsdf(box_px, shape, gamma):
-    """Paper eq. (2)-(3), written independently of boxmap.boxes, at pixel centres."""
+    """Paper eq. (2)-(3), written independently of boxmap.geometry, at pixel centres."""
     u0, v0, u1, v1 = box_px
     h, w = shape
     uu, vv = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from boxmap.world.grid import CROP_SIZE, crop_centered, occupancy_to_channel
+from boxmap.geometry.pixel_boxes import observed_fraction
+from boxmap.world.grid import CROP_SIZE, crop_boxes, crop_centered, occupancy_to_channel
 from boxmap.world.raster import Raster, signed_distance
 
 SDF_CLIP_PX = 64.0
@@ -53,28 +54,7 @@ class CropMaker:
 
     def crop_boxes(self, boxes_px: np.ndarray, pose_rc) -> tuple[np.ndarray, np.ndarray]:
         """Continuous-pixel world boxes -> (normalised clipped crop boxes, kept mask)."""
-        s = self.size
-        r0, c0 = pose_rc[0] - s // 2, pose_rc[1] - s // 2
-        b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array(
-            [c0, r0, c0, r0], dtype=np.float64
-        )
-        clipped = np.clip(b, 0.0, s)
-        w, h = clipped[:, 2] - clipped[:, 0], clipped[:, 3] - clipped[:, 1]
-        area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-        keep = (w >= 2) & (h >= 2) & (w * h >= self.min_visible * area)
-        return (clipped / s).astype(np.float32), keep
-
-    @staticmethod
-    def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
-        """Share of known pixels ``[N]`` inside each normalised crop box ``[N, 4]`` (``known bool [S, S]``);
-        a pixel counts when its centre lies in the box."""
-        s = known.shape[0]
-        integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-        px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
-        x0, y0, x1, y1 = px.T
-        n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
-        area = np.maximum((x1 - x0) * (y1 - y0), 1)
-        return n / area
+        return crop_boxes(boxes_px, pose_rc, self.size, self.min_visible)
 
     def sample(
         self, prev_map: np.ndarray | None, scan_map: np.ndarray, pose_rc, plan_id: int = 0, ch0=None
@@ -99,9 +79,9 @@ class CropMaker:
         if self.min_observed > 0 or self.min_observed_door > 0:
             known = ((prev if prev is not None else ch0) != 0) | (ch1 != 0)  # measured, not predicted
             if self.min_observed > 0:
-                rkeep &= self.observed_fraction(rb, known) >= self.min_observed
+                rkeep &= observed_fraction(rb, known) >= self.min_observed
             if self.min_observed_door > 0:
-                dkeep &= self.observed_fraction(db, known) >= self.min_observed_door
+                dkeep &= observed_fraction(db, known) >= self.min_observed_door
         room_ids = w.room_box_room[rkeep]
         present = set(room_ids.tolist())
         dkeep &= np.array([a in present and b in present for a, b in w.door_rooms], dtype=bool).reshape(-1)

@@ -7,7 +7,10 @@ import sys
 import lightning.pytorch as pl
 from torch.utils.data import DataLoader
 
-from boxmap.data.stream import SPLITS, ExplorationCrops, PlanSource, collate
+from boxmap.data.selfpred import SelfPredictionCrops
+from boxmap.data.shards import ShardDataset
+from boxmap.data.stream import ExplorationCrops, collate
+from boxmap.world.plans import SPLITS, PlanSource
 
 
 class BoxMapDataModule(pl.LightningDataModule):
@@ -25,7 +28,6 @@ class BoxMapDataModule(pl.LightningDataModule):
         weights}``; channel 0 of every split is then the model's own previous prediction
         (:mod:`boxmap.data.selfpred`). ``None``: channel 0 is the accumulated occupancy (pre-training).
     """
-
     def __init__(
         self,
         batch_size: int = 16,
@@ -59,7 +61,6 @@ class BoxMapDataModule(pl.LightningDataModule):
         cfg = dict(self.split_cfg[split])
         n_plans = int(cfg.pop("n_plans", 16))
         if self.shards:
-            from boxmap.data.shards import ShardDataset
 
             return ShardDataset(
                 self.shards,
@@ -76,7 +77,6 @@ class BoxMapDataModule(pl.LightningDataModule):
             source = PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=self.n_rooms)
         cls, extra = ExplorationCrops, {}
         if self.selfpred:
-            from boxmap.data.selfpred import SelfPredictionCrops
 
             cls, extra = SelfPredictionCrops, dict(self.selfpred)
         ds = cls(

@@ -2,7 +2,7 @@
 
 Along a frontier-exploration episode the model is rolled out: at each measurement it sees
 ``[render(G_{t-1}) cropped at p_t, scan_t]``, predicts rooms and doors in the crop, and its graph is updated
-in the world frame with :class:`boxmap.graph.topo.TopoGraph`, exactly as the BoxMap strategies do when they
+in the world frame with :class:`boxmap.mapping.topo.TopoGraph`, exactly as the BoxMap strategies do when they
 explore (so the fine-tuned model sees at training time the inputs it will see at run time). Each sample
 carries that input with the ground truth of the crop, so the model learns to correct its own mistakes
 carried over from the previous step. The graph renders as an occupancy map (free in boxes and open doors,
@@ -27,14 +27,17 @@ import torch
 
 from boxmap.data.crops import CropMaker
 from boxmap.data.stream import ExplorationCrops
-from boxmap.graph.topo import TopoGraph
-from boxmap.refine import refine_prediction
+from boxmap.explore.episode import ExploreConfig, run_episode
+from boxmap.explore.strategies.frontier import FrontierStrategy
+from boxmap.mapping.refine import refine_prediction
+from boxmap.mapping.topo import TopoGraph
+from boxmap.model.weights import Predictor, weights_path_of
 from boxmap.world.grid import CROP_SIZE, UNKNOWN, crop_centered, occupancy_to_channel
+from boxmap.world.raster import rasterize
 
 
 class RolloutModel:
     """A predictor that reloads its weights when the file they come from changes."""
-
     def __init__(self, weights_path: str | None, fallback: str | None, threshold: float = 0.5):
         self.weights_path = weights_path
         self.fallback = fallback
@@ -44,7 +47,6 @@ class RolloutModel:
         self.predictor = None
 
     def refresh(self):
-        from boxmap.predict import Predictor, weights_path_of
 
         path = self.weights_path if self.weights_path and os.path.exists(self.weights_path) else self.fallback
         path = str(weights_path_of(path))
@@ -67,10 +69,6 @@ def selfpred_samples(
     refine: bool = True,
 ):
     """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
-    from boxmap.explore.episode import ExploreConfig, run_episode
-    from boxmap.explore.strategies.frontier import FrontierStrategy
-    from boxmap.world.raster import rasterize
-
     world = rasterize(plan)
     maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
     predictor = model.refresh()
@@ -109,7 +107,6 @@ class SelfPredictionCrops(ExplorationCrops):
         threshold: existence threshold of the rollout predictions.
         refine: refine the rollout predictions on the measured map (as exploration does).
     """
-
     def __init__(
         self,
         *args,
@@ -131,7 +128,6 @@ class SelfPredictionCrops(ExplorationCrops):
 
 class RolloutWeights(pl.Callback):
     """Write the module's current net to ``path`` at the start and every ``every_n_steps`` training steps."""
-
     def __init__(self, path: str, every_n_steps: int = 200):
         self.path = str(path)
         self.every_n_steps = int(every_n_steps)

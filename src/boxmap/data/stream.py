@@ -13,7 +13,6 @@ reproducible whatever the number of workers.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -21,9 +20,10 @@ from torch.utils.data import IterableDataset, get_worker_info
 
 from boxmap.data.augment import random_dihedral
 from boxmap.data.crops import CropMaker
-
-SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
-"""Disjoint generator-seed ranges of the splits."""
+from boxmap.explore.episode import ExploreConfig, run_episode
+from boxmap.explore.strategies.frontier import FrontierStrategy
+from boxmap.world.plans import PlanSource
+from boxmap.world.raster import rasterize
 
 
 def shard_index() -> tuple[int, int]:
@@ -36,51 +36,6 @@ def shard_index() -> tuple[int, int]:
     return rank * nw + wid, world * nw
 
 
-class PlanSource:
-    """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder``."""
-
-    def __init__(
-        self,
-        n_plans: int | None = None,
-        seed_start: int = 0,
-        n_rooms: int | tuple[int, int] = 5,
-        folder: str | None = None,
-    ):
-        self.folder = folder
-        self.seed_start = int(seed_start)
-        self.n_rooms = n_rooms
-        if folder is not None:
-            from boxmap.world.formats import PLAN_SUFFIXES
-
-            files = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in PLAN_SUFFIXES)
-            if not files:
-                raise FileNotFoundError(2, "no plan files", str(folder))
-            self.files = files[:n_plans] if n_plans else files
-            self.n_plans = len(self.files)
-        else:
-            if not n_plans or n_plans <= 0:
-                raise ValueError("n_plans must be positive for generated plans")
-            self.files = None
-            self.n_plans = int(n_plans)
-
-    def __len__(self) -> int:
-        return self.n_plans
-
-    def get(self, k: int):
-        if self.files is not None:
-            from boxmap.world.formats import read_plan
-
-            return read_plan(self.files[k])
-        from boxmap.world.generate import generate
-
-        seed = self.seed_start + k
-        n = self.n_rooms
-        if not isinstance(n, int):
-            lo, hi = n
-            n = lo + seed % (hi - lo + 1)
-        return generate(seed, n)
-
-
 def episode_samples(
     plan,
     plan_id: int,
@@ -90,10 +45,6 @@ def episode_samples(
     labels: dict | None = None,
 ):
     """All samples of one frontier episode from a random start on ``plan`` (``labels``: CropMaker kwargs)."""
-    from boxmap.explore.episode import ExploreConfig, run_episode
-    from boxmap.explore.strategies.frontier import FrontierStrategy
-    from boxmap.world.raster import rasterize
-
     world = rasterize(plan)
     maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
     samples: list[dict] = []
@@ -129,7 +80,6 @@ class ExplorationCrops(IterableDataset):
         labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing which boxes are labels
             (``min_visible``, ``min_observed``, ``min_observed_door``).
     """
-
     def __init__(
         self,
         source: PlanSource | dict,

@@ -8,7 +8,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from boxmap import cli
-from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
+from boxmap.explore.episode import ExploreConfig, run_episode
+from boxmap.explore.figures import progression_fig4
+from boxmap.explore.metrics import episode_metrics
+from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES, final_map, make_strategy
+from boxmap.mapping.predictors import ModelPredictor, load_predictor
+from boxmap.world.formats import read_plan
+from boxmap.world.generate import generate
+from boxmap.world.raster import rasterize
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -37,26 +44,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", required=True, help="output directory")
     args = p.parse_args(argv)
 
-    from boxmap.explore.episode import ExploreConfig, run_episode
-    from boxmap.explore.figures import progression_fig4
-    from boxmap.explore.strategies import make_strategy
-    from boxmap.world.raster import rasterize
 
     predictor = None
     if args.strategy in NEEDS_MODEL:  # load first: a missing weights file is a one-line error
         import torch
 
-        from boxmap.graph.predictors import ModelPredictor, load_predictor
 
         torch.set_num_threads(1)  # batch-1 inference: more threads only contend
         predictor = ModelPredictor(load_predictor(args.weights))
 
     if args.plan:
-        from boxmap.world.formats import read_plan
 
         plan = read_plan(args.plan)
     else:
-        from boxmap.world.generate import generate
 
         plan = generate(args.plan_seed, args.rooms)
     world = rasterize(plan)
@@ -72,8 +72,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from boxmap.explore.metrics import episode_metrics
-    from boxmap.explore.strategies import final_map
 
     graph, final = final_map(strategy)
     metrics = episode_metrics(res, world, final)

@@ -29,7 +29,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from boxmap.explore.episode import EpisodeState, ExploreConfig, sample_start
-from boxmap.plan import astar, find_frontiers
+from boxmap.pathing import astar, find_frontiers
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
 from boxmap.world.grid import CROP_SIZE, crop_centered, occupancy_to_channel
 

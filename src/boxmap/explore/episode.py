@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from boxmap.errors import PoseError
-from boxmap.plan import Path, astar, inflate
+from boxmap.pathing import Path, astar, inflate
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
 from boxmap.world.grid import FREE
 from boxmap.world.raster import Raster

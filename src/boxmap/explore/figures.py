@@ -45,7 +45,7 @@ def _rect(ax, b, color, lw=1.2, fill=False, alpha=1.0, scale=1.0):
 
 def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_graph=None) -> Path:
     """Write the progression PNG of one episode (see the module docstring). With ``final_graph`` (a
-    :class:`~boxmap.graph.topo.TopoGraph`: the graph strategies' final map) a last column shows it
+    :class:`~boxmap.mapping.topo.TopoGraph`: the graph strategies' final map) a last column shows it
     (rooms measured whole outlined in red) above the ground truth with the whole trail."""
     snaps = result.snapshots
     kind = snaps[0].info.get("kind") if snaps and snaps[0].info else None

@@ -3,7 +3,7 @@
 * **R1** ``steps``: pixels traversed (cell-to-cell moves, :mod:`boxmap.explore.episode`).
 * **R2** ``updates``: laser measurements integrated (the start counts).
 * **M1** ``memory_bytes``: bytes of the map each method must keep to go on exploring: BoxMap (C1, C2) its
-  serialised graph Ĝ^topo (:meth:`boxmap.graph.topo.TopoGraph.to_bytes`, ``O(M^2)`` in the number of
+  serialised graph Ĝ^topo (:meth:`boxmap.mapping.topo.TopoGraph.to_bytes`, ``O(M^2)`` in the number of
   boxes M), the frontier methods (C3, C4) and Hybrid (C5) the accumulated ``uint8`` grid (``O(N^2)`` for an
   ``N x N`` map).
 * **M2** ``ssim``: :func:`skimage.metrics.structural_similarity` between the final TSDF and the ground-truth

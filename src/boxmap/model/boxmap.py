@@ -72,7 +72,7 @@ class BoxMapNet(nn.Module):
     * ``door_logits_raw [B, M, M]``: the same before masking (what the matched loss trains).
     * ``door_boxes [B, M, M, 4]``: square door boxes on the pair's shared edge; symmetric.
     * ``adjacency bool [B, M, M]``: room-box adjacency (paper Fig. 3).
-    * ``door_edge long [B, M, M]``: which edges face (code into :data:`boxmap.boxes.EDGE_PAIRS`).
+    * ``door_edge long [B, M, M]``: which edges face (code into :data:`boxmap.geometry.EDGE_PAIRS`).
     * ``aux_outputs`` (training with ``aux_outputs=True`` and more than one decoder layer): a list, one
       dict ``{"pred_logits", "pred_boxes"}`` per earlier decoder layer.
     """

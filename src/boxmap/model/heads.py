@@ -7,7 +7,7 @@ import math
 import torch
 from torch import Tensor, nn
 
-from boxmap.boxes.ops import box_cxcywh_to_xyxy, door_boxes_from_edges, room_adjacency
+from boxmap.geometry.boxes import box_cxcywh_to_xyxy, door_boxes_from_edges, room_adjacency
 
 __all__ = ["MLP", "RoomHead", "DoorHead", "reference_boxes"]
 
@@ -85,8 +85,8 @@ class DoorHead(nn.Module):
 
     For each pair the class MLP gives an existence logit and the box MLP the door's position along the
     pair's shared edge (fraction in ``(0, 1)``) and its side in ``size_range``; the door is the square of
-    that side centred on the shared edge (:func:`~boxmap.boxes.ops.door_boxes_from_edges`). The logit is
-    masked by the room adjacency of the predicted room boxes (:func:`~boxmap.boxes.ops.room_adjacency`):
+    that side centred on the shared edge (:func:`~boxmap.geometry.boxes.door_boxes_from_edges`). The logit is
+    masked by the room adjacency of the predicted room boxes (:func:`~boxmap.geometry.boxes.room_adjacency`):
     non-adjacent pairs (and the diagonal) get ``mask_value``; adjacent pairs keep their logit and gradient.
     Everything is symmetric in ``(i, j)``.
 

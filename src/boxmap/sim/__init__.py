@@ -3,7 +3,6 @@
 Data flows one way: :mod:`boxmap.world` -> :mod:`boxmap.sim` -> the model and exploration layers.
 """
 
-from boxmap.sim.bench import bench_sim, random_free_poses
 from boxmap.sim.laser import CORNER_EPS, Laser, Scan, check_pose
 from boxmap.sim.maps import GlobalMap, free_coverage
 from boxmap.sim.reference import reference_scan
@@ -15,10 +14,8 @@ __all__ = [
     "Laser",
     "Robot",
     "Scan",
-    "bench_sim",
     "check_cell",
     "check_pose",
     "free_coverage",
-    "random_free_poses",
     "reference_scan",
 ]

@@ -7,6 +7,9 @@ import sys
 from collections.abc import Sequence
 
 from boxmap import cli
+from boxmap.world.formats import read_plan, write_plan
+from boxmap.world.generate import generate
+from boxmap.world.render import render_plan
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -53,20 +56,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     i.add_argument("plan", help="plan file")
 
     args = p.parse_args(argv)
-    from boxmap.world.formats import read_plan, write_plan
 
     if args.cmd == "generate":
-        from boxmap.world.generate import generate
 
         plan = generate(args.seed, args.rooms, max_extent=args.max_extent)
         write_plan(plan, args.out, format=args.format)
         if args.png:
-            from boxmap.world.render import render_plan
 
             render_plan(plan, args.png)
         print(f"wrote {args.out}: {len(plan.rooms)} rooms, {len(plan.doors)} doors")
     elif args.cmd == "render":
-        from boxmap.world.render import render_plan
 
         plan = read_plan(args.plan)
         render_plan(plan, args.out, resolution=args.resolution)

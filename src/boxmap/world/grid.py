@@ -114,3 +114,30 @@ def crop_centered(grid: np.ndarray, center_rc, size: int = CROP_SIZE, fill=UNKNO
     if sr0 < sr1 and sc0 < sc1:
         out[..., sr0 - r0 : sr1 - r0, sc0 - c0 : sc1 - c0] = grid[..., sr0:sr1, sc0:sc1]
     return out
+
+
+def crop_to_world(boxes_norm: np.ndarray, pose_rc, size: int = CROP_SIZE) -> np.ndarray:
+    """Normalised crop boxes ``[N, 4]`` predicted at robot cell ``pose_rc`` -> world pixel boxes."""
+    r0, c0 = pose_rc[0] - size // 2, pose_rc[1] - size // 2
+    b = np.asarray(boxes_norm, dtype=np.float64).reshape(-1, 4) * size
+    return b + np.array([c0, r0, c0, r0], dtype=np.float64)
+
+
+def world_to_crop(boxes_px: np.ndarray, pose_rc, size: int = CROP_SIZE) -> np.ndarray:
+    """World pixel boxes -> normalised crop boxes (not clipped); the inverse of :func:`crop_to_world`."""
+    r0, c0 = pose_rc[0] - size // 2, pose_rc[1] - size // 2
+    b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array([c0, r0, c0, r0], dtype=np.float64)
+    return b / size
+
+
+def crop_boxes(boxes_px: np.ndarray, pose_rc, size: int = CROP_SIZE,
+               min_visible: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """World pixel boxes -> (normalised boxes clipped to the crop at ``pose_rc``, kept mask): a box is kept
+    when at least ``min_visible`` of its area, and 2 px of each side, lie inside the crop."""
+    r0, c0 = pose_rc[0] - size // 2, pose_rc[1] - size // 2
+    b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4) - np.array([c0, r0, c0, r0], dtype=np.float64)
+    clipped = np.clip(b, 0.0, size)
+    w, h = clipped[:, 2] - clipped[:, 0], clipped[:, 3] - clipped[:, 1]
+    area = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
+    keep = (w >= 2) & (h >= 2) & (w * h >= min_visible * area)
+    return (clipped / size).astype(np.float32), keep

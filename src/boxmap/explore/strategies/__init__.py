@@ -78,7 +78,7 @@ __all__ = [
 
 
 def final_map(strategy):
-    """``(graph, map)`` an episode ends with: the graph strategies' final :class:`~boxmap.graph.topo.
+    """``(graph, map)`` an episode ends with: the graph strategies' final :class:`~boxmap.mapping.topo.
     TopoGraph` (consolidated once) and its rendering; ``(None, map_estimate())`` for a strategy with its own
     map estimate (the oracle); ``(None, None)`` where the accumulated map is the estimate."""
     if hasattr(strategy, "final_graph"):

@@ -3,18 +3,18 @@
 At each measurement :meth:`TopoStrategy.decide`:
 
 1. builds the network input at the robot cell: channel 0 is the rendering of Ĝ_{t-1}
-   (:meth:`boxmap.graph.topo.TopoGraph.render`) cropped at the robot (``input_mode="graph"``: BoxMap), or
+   (:meth:`boxmap.mapping.topo.TopoGraph.render`) cropped at the robot (``input_mode="graph"``: BoxMap), or
    the accumulated occupancy map before this scan (``input_mode="occupancy"``: Hybrid C5); channel 1 is
    the scan's local map; free +1, occupied -1, unknown 0;
 2. predicts the crop's rooms and doors, refines them on the measured crop (``refine``: room edges onto
-   measured walls, doors onto measured openings, :mod:`boxmap.refine`; never for the ground-truth
+   measured walls, doors onto measured openings, :mod:`boxmap.mapping.refine`; never for the ground-truth
    oracle) and merges them into Ĝ^topo (world frame; door check on the accumulated map, which includes
    this scan);
-3. builds Ĝ^nav (:func:`boxmap.graph.nav.build_nav`, room positions ``c + alpha (d - c)``) and orders the
+3. builds Ĝ^nav (:func:`boxmap.mapping.nav.build_nav`, room positions ``c + alpha (d - c)``) and orders the
    unvisited rooms: ``planner="greedy"`` by nav distance (C1), ``"rh"`` by the exact shortest tour over all
    unvisited rooms (Held-Karp, C2; first room of the tour first);
 4. turns the first room into a goal cell reachable on the accumulated map (robot inflation,
-   :func:`boxmap.plan.dijkstra_costs`): the one nearest to the room position among the cells inside the
+   :func:`boxmap.pathing.dijkstra_costs`): the one nearest to the room position among the cells inside the
    room's boxes; when none is reachable yet, a cell in the last reachable door on the Ĝ^nav path to the
    room that leads to an unvisited room (the measurement there shows what is behind it), else the reachable
    frontier cell within ``frontier_near_px`` of the room's boxes nearest to the position; a room with two
@@ -36,10 +36,10 @@ looked at (``finish_frontiers``) before the strategy stops: ``done`` when no unv
 ``unreachable`` when only unreachable ones do, ``exhausted`` when only abandoned ones do.
 
 The final map (M2, M3) is :meth:`TopoStrategy.final_graph` rendered: Ĝ^topo checked once against the
-whole accumulated map (``final_refine``, :meth:`boxmap.graph.topo.TopoGraph.consolidated`).
+whole accumulated map (``final_refine``, :meth:`boxmap.mapping.topo.TopoGraph.consolidated`).
 
 The predictor is anything with ``predict(inputs [2, S, S], pose_rc) -> CropPrediction``
-(:mod:`boxmap.graph.predictors`); ``predictor="oracle"`` uses the ground-truth boxes of each crop.
+(:mod:`boxmap.mapping.predictors`); ``predictor="oracle"`` uses the ground-truth boxes of each crop.
 """
 
 from __future__ import annotations
@@ -49,10 +49,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
+from boxmap.explore.strategies.frontier import _reachable_cell, choose_frontier
 from boxmap.explore.strategies.tours import BIG, best_tour
-from boxmap.graph.nav import build_nav
-from boxmap.graph.topo import TopoGraph, box_cells, iou_np, point_in_box
-from boxmap.plan import dijkstra_costs, frontier_cells, traversable_mask
+from boxmap.mapping.nav import build_nav
+from boxmap.mapping.predictors import OraclePredictor
+from boxmap.mapping.refine import refine_prediction
+from boxmap.mapping.topo import TopoGraph, box_cells, iou_np, point_in_box
+from boxmap.pathing import dijkstra_costs, find_frontiers, frontier_cells, frontier_rewards, traversable_mask
 from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
@@ -73,9 +76,9 @@ class TopoStrategy:
     """A box of an entered multi-box room counts visited once this share of it is known free."""
     topo_kwargs: dict = field(default_factory=dict)
     refine: bool = True
-    """Snap the network's rooms and doors onto the measured map (:func:`boxmap.refine.refine_prediction`)."""
+    """Snap the network's rooms and doors onto the measured map (:func:`boxmap.mapping.refine.refine_prediction`)."""
     refine_kwargs: dict = field(default_factory=dict)
-    """Keywords of :func:`boxmap.refine.refine_prediction` (e.g. ``keep_unmeasured``, ``mend``)."""
+    """Keywords of :func:`boxmap.mapping.refine.refine_prediction` (e.g. ``keep_unmeasured``, ``mend``)."""
     exact_visited: bool = True
     """Rooms measured whole (exact) count as visited without a measurement inside them (validation
     plans: 125.0 -> 123.0 steps)."""
@@ -104,11 +107,11 @@ class TopoStrategy:
     0 px 123.0 steps at success 0.992, 1 px 130.6 at 0.997, 3 px 133.1 at 1.000."""
     final_refine: bool = True
     """The final map is the graph checked once against the whole accumulated map
-    (:meth:`boxmap.graph.topo.TopoGraph.consolidated`): rooms seen whole become exact, measured openings
+    (:meth:`boxmap.mapping.topo.TopoGraph.consolidated`): rooms seen whole become exact, measured openings
     doors (validation: SSIM 0.941 -> 0.983, Hamming 3.3% -> 0.9%). False: the graph as the last crop
     prediction left it."""
     final_kwargs: dict = field(default_factory=dict)
-    """Keywords of :meth:`~boxmap.graph.topo.TopoGraph.consolidated` (e.g. ``max_boxes``, ``coverage``)."""
+    """Keywords of :meth:`~boxmap.mapping.topo.TopoGraph.consolidated` (e.g. ``max_boxes``, ``coverage``)."""
     memory: str = "graph"
     """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
     name: str = "greedy"
@@ -127,7 +130,6 @@ class TopoStrategy:
         if isinstance(self.predictor, str):
             if self.predictor != "oracle":
                 raise ValueError(f"unknown predictor {self.predictor!r}")
-            from boxmap.graph.predictors import OraclePredictor
 
             self._pred = OraclePredictor(world)
         else:
@@ -185,7 +187,6 @@ class TopoStrategy:
         inputs = self.model_input(state)
         pred = self._pred.predict(inputs, pose)
         if self.refine and not isinstance(self.predictor, str):
-            from boxmap.refine import refine_prediction
 
             measured = crop_centered(state.map.grid, pose, CROP_SIZE)
             pred = refine_prediction(pred, measured, **self.refine_kwargs)
@@ -255,8 +256,6 @@ class TopoStrategy:
         graph. The stop stands when no such frontier is left (or reachable)."""
         if not self.finish_frontiers:
             return stop
-        from boxmap.explore.strategies.frontier import choose_frontier
-        from boxmap.plan import frontier_rewards
 
         grid = state.map.grid
         frontiers = self._open_frontiers(grid, (), state.visited, self._range_px(state))
@@ -275,7 +274,6 @@ class TopoStrategy:
     def _tour_frontier(self, state, costs: np.ndarray, past: np.ndarray, unvisited) -> tuple | None:
         """``(cell, path length)`` of the nearest reachable open frontier (:meth:`_open_frontiers`, rooms
         still to visit hiding theirs) not measured from yet, or None."""
-        from boxmap.explore.strategies.frontier import _reachable_cell
 
         best = None
         for f in self._open_frontiers(state.map.grid, unvisited, state.visited, self._range_px(state)):
@@ -298,7 +296,6 @@ class TopoStrategy:
         of a box in ``unvisited`` (visiting that room will show it). A frontier where the laser ran out of
         range (within 3 px of ``range_px`` from every pose of ``poses``) is open space, whatever the boxes
         say, unless a room measured whole holds it."""
-        from boxmap.plan import find_frontiers
 
         frontiers = find_frontiers(grid, min_size=self.finish_min_frontier)
         m = self.finish_edge_px

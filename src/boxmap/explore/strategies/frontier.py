@@ -1,6 +1,6 @@
 """Paper baseline C3: frontier exploration with reward ``R(p_f) = lambda * I(p_f) - ||p_f - p_t||_2``.
 
-Frontiers are segments between known free and unknown space (``boxmap.plan.find_frontiers``), each
+Frontiers are segments between known free and unknown space (``boxmap.pathing.find_frontiers``), each
 represented by the frontier cell nearest its centroid; ``I(p_f)`` counts unknown pixels within sensor
 range of it. The frontier with the highest reward among those reachable on the accumulated map wins.
 Goals the robot already measured from (within ``revisit_px``) are skipped: a frontier that one measurement
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
-from boxmap.plan import dijkstra_costs, find_frontiers, frontier_rewards, traversable_mask
+from boxmap.pathing import dijkstra_costs, find_frontiers, frontier_rewards, traversable_mask
 
 
 @dataclass

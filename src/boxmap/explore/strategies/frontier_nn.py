@@ -26,8 +26,9 @@ import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier
-from boxmap.graph.topo import box_cells, crop_to_world
-from boxmap.plan import find_frontiers
+from boxmap.mapping.predictors import OraclePredictor
+from boxmap.mapping.topo import box_cells, crop_to_world
+from boxmap.pathing import find_frontiers
 from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
 
 
@@ -69,7 +70,7 @@ def completion_gain(grid: np.ndarray, pred_free: np.ndarray, frontiers, radius_p
 @dataclass
 class FrontierNNStrategy:
     predictor: object = None
-    """``predict(inputs, pose_rc) -> CropPrediction`` (:mod:`boxmap.graph.predictors`) or ``"oracle"``."""
+    """``predict(inputs, pose_rc) -> CropPrediction`` (:mod:`boxmap.mapping.predictors`) or ``"oracle"``."""
     lam: float = 0.2
     min_frontier: int = 3
     sensor_radius_px: float = 64.0
@@ -80,7 +81,6 @@ class FrontierNNStrategy:
 
     def reset(self, world, rng) -> None:
         if isinstance(self.predictor, str):
-            from boxmap.graph.predictors import OraclePredictor
 
             self._pred = OraclePredictor(world)
         elif self.predictor is None:

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
-from boxmap.plan import astar, dijkstra_costs, traversable_mask
+from boxmap.mapping.topo import TopoGraph
+from boxmap.pathing import astar, dijkstra_costs, traversable_mask
 
 
 def gtsp_tour(d0: np.ndarray, d: np.ndarray, labels: np.ndarray, n_groups: int, start_mask: int = 0):
@@ -102,7 +103,6 @@ class OracleStrategy:
         self.tour_cost = None
 
     def memory_bytes(self) -> int:
-        from boxmap.graph.topo import TopoGraph
 
         w = self.world
         return TopoGraph.from_boxes(w.occupancy.shape, w.room_boxes).memory_bytes + 21 * len(w.door_boxes)

@@ -33,6 +33,7 @@ import numpy as np
 from boxmap.errors import FloorplanError, FormatError
 from boxmap.world.floorplan import MAX_WALL, Box, Door, Floorplan, Room, shared_wall
 from boxmap.world.grid import FREE, GridSpec
+from boxmap.world.raster import rasterize
 
 PixelBox = tuple[int, int, int, int]
 """``(r0, c0, r1, c1)``: rows ``r0..r1-1`` and columns ``c0..c1-1`` (half-open)."""
@@ -298,7 +299,6 @@ class Opening:
         width: extent along the wall, metres.
         axis: ``"x"`` when the rooms lie left/right of a vertical wall, ``"y"`` when above/below.
     """
-
     rooms: tuple[int, int]
     center: tuple[float, float]
     width: float
@@ -518,7 +518,6 @@ def plan_from_labels(
     plan = build_plan(path, rooms, doors, name)
 
     # conversion error: rasterise the plan on the source grid
-    from boxmap.world.raster import rasterize
 
     spec = GridSpec(labels.shape, resolution, origin)
     plan_free = rasterize(plan, spec).occupancy == FREE

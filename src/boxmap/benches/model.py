@@ -1,0 +1,81 @@
+"""Model benchmark: parameters, CPU inference latency (batch 1, one thread), training-step time."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import hydra
+import torch
+
+from boxmap.configs import compose
+from boxmap.model.boxmap import count_parameters
+from boxmap.objectives.losses import BoxMapCriterion
+
+
+def net_from_config(name: str) -> tuple[torch.nn.Module, dict]:
+    """The net of ``conf/model/<name>.yaml`` and the composed config it came from."""
+    cfg = compose("config", overrides=[f"model={name}"])
+    return hydra.utils.instantiate(cfg.model.net), cfg
+
+
+def _synthetic_batch(batch: int, size: int = 128, seed: int = 0):
+    """Random inputs and plausible targets (two boxes and a door per sample) for timing only."""
+    g = torch.Generator().manual_seed(seed)
+    x = torch.randint(-1, 2, (batch, 2, size, size), generator=g).float()
+    tsdf = torch.rand(batch, size, size, generator=g) * 2 - 1
+    targets = [
+        {
+            "room_boxes": torch.tensor([[0.1, 0.1, 0.5, 0.6], [0.52, 0.1, 0.9, 0.6]]),
+            "room_ids": torch.tensor([0, 1]),
+            "door_boxes": torch.tensor([[0.48, 0.3, 0.54, 0.36]]),
+            "door_rooms": torch.tensor([[0, 1]]),
+            "tsdf": tsdf[b],
+            "input": x[b],
+        }
+        for b in range(batch)
+    ]
+    return x, targets
+
+
+def bench_model(
+    names=("small", "paper"), train_batch: int = 32, repeats: int = 20, train_repeats: int = 5
+) -> dict:
+
+    out: dict = {}
+    threads0 = torch.get_num_threads()
+    for name in names:
+        net, cfg = net_from_config(name)
+        res = {"parameters": count_parameters(net)}
+        # inference: batch 1, one thread
+        torch.set_num_threads(1)
+        net.eval()
+        x1, _ = _synthetic_batch(1)
+        with torch.inference_mode():
+            for _ in range(3):
+                net(x1)
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                net(x1)
+                times.append(time.perf_counter() - t)
+        res["latency_ms_b1_1thread"] = 1000 * statistics.median(times)
+        # training step: batch train_batch, two threads, matched loss
+        torch.set_num_threads(2)
+        net.train()
+        crit = BoxMapCriterion(mode="matched", gamma_px=float(cfg.model.gamma_px), log_all=False)
+        opt = torch.optim.AdamW(net.parameters(), lr=1e-4)
+        xb, tb = _synthetic_batch(train_batch)
+        times = []
+        for k in range(train_repeats + 1):
+            t = time.perf_counter()
+            loss = crit(net(xb), tb)["loss/total"]
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            if k:  # the first step warms up
+                times.append(time.perf_counter() - t)
+        res[f"train_step_s_b{train_batch}_2threads"] = statistics.median(times)
+        out[name] = res
+    torch.set_num_threads(threads0)
+    return {"models": out, "torch": torch.__version__}

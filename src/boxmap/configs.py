@@ -1,0 +1,17 @@
+"""Where the Hydra configs live (``conf/`` at the repository root) and composing them outside ``@hydra.main``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
+"""The ``conf/`` folder of the source checkout (the package is installed editable, as the README says)."""
+
+
+def compose(config_name: str = "config", overrides: list[str] | None = None):
+    """The composed config ``config_name`` with ``overrides`` (Hydra's compose API, no working-dir change)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir  # deferred: Hydra is only needed by config users
+
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return hydra_compose(config_name, overrides=list(overrides or []))

@@ -1,0 +1,43 @@
+"""The paper's exploration evaluation (Table I, Figs. 4, 6) from a Hydra config (``conf/evaluate.yaml``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from boxmap.errors import BoxMapError
+from boxmap.explore.batch import evaluate_plans, make_predictor
+from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
+from boxmap.world.plans import load_plans
+
+
+def evaluate(cfg) -> dict:
+    """Run the evaluation described by the Hydra config ``cfg`` (see ``conf/evaluate.yaml``)."""
+    e = cfg.eval
+    strategies = list(e.strategies)
+    bad = [s for s in strategies if s not in STRATEGIES]
+    if bad:
+        raise BoxMapError(f"unknown strategies {bad} (known: {', '.join(STRATEGIES)})")
+    needs = any(s in NEEDS_MODEL for s in strategies)
+    kind = str(e.get("predictor", "model"))
+    workers = int(e.get("workers", 1) or 1)
+    if needs and kind == "model":
+        torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
+    # loaded here even with workers (they load their own): a missing weights file fails at once
+    predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs)
+    plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
+                       str(e.get("split", "test")))
+    explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
+    skw = OmegaConf.to_container(e.strategy_kwargs, resolve=True) if e.get("strategy_kwargs") else None
+    out = Path(cfg.out)
+    rows, summary, _ = evaluate_plans(
+        plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,
+        base_seed=int(e.get("seed", 0)), workers=workers, weights=e.get("weights"),
+        threshold=float(e.threshold), kind=kind, progress=bool(e.get("progress", True)),
+        figures=bool(e.get("figures", True)),
+    )
+    print((out / "table.md").read_text())
+    print(f"wrote {out}/summary.json, episodes.csv, table.md, violin.png, progression_*.png")
+    return summary

@@ -1,0 +1,175 @@
+"""Many episodes: every strategy on every plan from the same seeded starts, in one process or a pool.
+
+The start of episode ``(plan k, start j)`` is drawn from seed ``base * 1_000_000 + 1000 k + j`` for every
+strategy. Finished episodes are written to ``out/episodes/`` as they end, so an interrupted run that is
+started again into the same ``out`` only runs what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+
+from boxmap.errors import BoxMapError
+from boxmap.explore.episode import ExploreConfig, run_episode
+from boxmap.explore.figures import progression_fig4, violin_figure
+from boxmap.explore.metrics import episode_metrics
+from boxmap.explore.strategies import LABELS, NEEDS_MODEL, final_map, make_strategy
+from boxmap.explore.summary import details, summarize, table_markdown, write_csv
+from boxmap.mapping.predictors import ModelPredictor, NullPredictor, load_predictor
+from boxmap.world.raster import rasterize
+
+
+def episode_seed(base: int, k: int, j: int) -> int:
+    return int(base) * 1_000_000 + 1000 * int(k) + int(j)
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(name))
+
+
+def episode_path(out: Path, plan: str, j: int, strategy: str) -> Path:
+    return out / "episodes" / f"{_safe(plan)}_{j}_{strategy}.json"
+
+
+def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, explore: dict | None = None,
+            strategy_kwargs: dict | None = None, base_seed: int = 0, keep_snapshots: bool = False):
+    """One episode -> ``(row, EpisodeResult, final graph)`` (the graph: None but for graph strategies)."""
+
+    kw = dict((strategy_kwargs or {}).get(strategy, {}) or {})
+    strat = make_strategy(strategy, predictor=predictor, **kw)
+    seed = episode_seed(base_seed, k, j)
+    cfg = ExploreConfig(**(explore or {}))
+    res = run_episode(world, strat, seed=seed, config=cfg, plan_name=plan_name, keep_snapshots=keep_snapshots)
+    graph, final = final_map(strat)
+    m = episode_metrics(res, world, final)
+    row = {"plan": plan_name, "plan_index": k, "start_index": j, "seed": seed, "strategy": strategy, **m,
+           "coverage": float(res.coverage), "stop_reason": res.stop_reason,
+           "distance_m": float(res.distance_m),
+           "wall_s": float(res.wall_s)}
+    return row, res, graph
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(weights, threshold, kind):
+    torch.set_num_threads(1)
+    _WORKER["predictor"] = make_predictor(weights, threshold, kind, needed=True)
+
+
+def _worker_run(task):
+    name, plan, k, j, strategy, explore, skw, base = task
+    row, res, _ = run_one(rasterize(plan), name, k, j, strategy, _WORKER.get("predictor"), explore, skw, base)
+    return row, res.to_json()
+
+
+PREDICTORS = ("model", "oracle", "none")
+
+
+def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", needed: bool = True):
+    """The strategies' predictor (``kind``): the model (``weights`` or the shipped file), ``"oracle"``
+    (ground-truth boxes), ``"none"`` (no boxes: what measurements alone give, an ablation), or None when
+    no strategy needs one."""
+    if kind not in PREDICTORS:
+        raise BoxMapError(f"eval.predictor must be one of {', '.join(PREDICTORS)}, got {kind!r}")
+    if kind == "oracle":
+        return "oracle"
+    if not needed:
+        return None
+
+    if kind == "none":
+        return NullPredictor()
+
+    return ModelPredictor(load_predictor(weights, threshold=threshold))
+
+
+def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
+                   strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
+                   threshold: float = 0.5, kind: str = "model", progress: bool = True,
+                   figures: bool = True) -> tuple[list[dict], dict, dict]:
+    """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given.
+
+    Returns ``(rows, summary, figures)`` with ``figures = {name: path}`` of the written PNGs.
+    """
+
+    strategies = list(strategies)
+    if out is not None:
+        out = Path(out)
+        (out / "episodes").mkdir(parents=True, exist_ok=True)
+    rows: dict[tuple, dict] = {}
+    todo = []
+    for k, (name, plan) in enumerate(plans):
+        for j in range(n_starts):
+            for s in strategies:
+                p = episode_path(out, name, j, s) if out is not None else None
+                if p is not None and p.is_file():
+                    try:
+                        rows[(k, j, s)] = json.loads(p.read_text())["row"]
+                        continue
+                    except (ValueError, KeyError):
+                        pass
+                todo.append((name, plan, k, j, s))
+
+    def finish(task, row, ep_json):
+        name, _, k, j, s = task
+        rows[(k, j, s)] = row
+        if out is not None:
+            tmp = episode_path(out, name, j, s).with_suffix(".tmp")
+            tmp.write_text(json.dumps({"row": row, "episode": ep_json}))
+            os.replace(tmp, episode_path(out, name, j, s))
+
+    bar = tqdm(total=len(todo), desc="episodes", disable=not progress, dynamic_ncols=True)
+    if workers > 1 and len(todo) > 1:
+
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
+                                 initargs=(weights, threshold, kind)) as ex:
+            futs = {ex.submit(_worker_run, (*t, explore, strategy_kwargs, base_seed)): t for t in todo}
+            for f in as_completed(futs):
+                row, ep = f.result()
+                finish(futs[f], row, ep)
+                bar.update(1)
+    else:
+        worlds = {}
+        for t in todo:
+            name, plan, k, j, s = t
+            if k not in worlds:
+                worlds = {k: rasterize(plan)}
+            row, res, _ = run_one(worlds[k], name, k, j, s, predictor, explore, strategy_kwargs, base_seed)
+            finish(t, row, res.to_json())
+            bar.set_postfix_str(f"{s} {row['steps']} steps")
+            bar.update(1)
+    bar.close()
+    ordered = [rows[key] for key in sorted(rows, key=lambda t: (t[0], t[1], strategies.index(t[2])))]
+    summary = summarize(ordered, strategies, len(plans), n_starts)
+    figs: dict[str, Path] = {}
+    if out is not None:
+        write_csv(ordered, out / "episodes.csv")
+        (out / "summary.json").write_text(json.dumps(summary, indent=1))
+        det = details(ordered, summary)
+        (out / "details.json").write_text(json.dumps(det, indent=1))
+        (out / "table.md").write_text(table_markdown(summary, det))
+        vals = {s: {m: [r[m] for r in ordered if r["strategy"] == s] for m in ("steps", "updates")}
+                for s in strategies}
+        figs["violin"] = violin_figure(vals, out / "violin.png", LABELS)
+        if figures and plans:
+            name, plan = plans[0]
+            world = rasterize(plan)
+            for s in strategies:
+                path = out / f"progression_{s}.png"
+                if not path.is_file():
+                    pred = predictor if predictor is not None or s not in NEEDS_MODEL else \
+                        make_predictor(weights, threshold, kind)
+                    _, res, graph = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
+                                            keep_snapshots=True)
+                    progression_fig4(res, world, path, final_graph=graph)
+                figs[f"progression_{s}"] = path
+    return ordered, summary, figs
+

@@ -1,0 +1,63 @@
+"""Numpy ops on continuous pixel boxes ``(u0, v0, u1, v1)`` (u = column, v = row; a cell (r, c) spans
+``[c, c + 1) x [r, r + 1)``). The torch ops on normalised boxes are :mod:`boxmap.geometry.boxes`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def box_area_np(b: np.ndarray) -> np.ndarray:
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    return np.clip(b[:, 2] - b[:, 0], 0, None) * np.clip(b[:, 3] - b[:, 1], 0, None)
+
+
+def intersection_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pairwise intersection areas ``[N, M]``."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    w = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
+    h = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
+    return np.clip(w, 0, None) * np.clip(h, 0, None)
+
+
+def iou_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pairwise IoU ``[N, M]`` of two sets of boxes."""
+    inter = intersection_np(a, b)
+    union = box_area_np(a)[:, None] + box_area_np(b)[None, :] - inter
+    return np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)
+
+
+def box_cells(box, shape) -> tuple[slice, slice]:
+    """Row and column slices of the grid cells whose centres lie in ``box`` (clipped to ``shape``)."""
+    u0, v0, u1, v1 = (float(x) for x in box)
+    c0, c1 = int(np.ceil(u0 - 0.5 - 1e-9)), int(np.ceil(u1 - 0.5 - 1e-9))
+    r0, r1 = int(np.ceil(v0 - 0.5 - 1e-9)), int(np.ceil(v1 - 0.5 - 1e-9))
+    h, w = shape
+    return slice(max(r0, 0), max(min(r1, h), 0)), slice(max(c0, 0), max(min(c1, w), 0))
+
+
+def box_center(b) -> np.ndarray:
+    b = np.asarray(b, dtype=np.float64)
+    return np.array([(b[0] + b[2]) / 2, (b[1] + b[3]) / 2])
+
+
+def point_in_box(uv, b, margin: float = 0.0) -> bool:
+    return b[0] - margin <= uv[0] < b[2] + margin and b[1] - margin <= uv[1] < b[3] + margin
+
+
+def point_box_distance(uv, b) -> float:
+    dx = max(b[0] - uv[0], 0.0, uv[0] - b[2])
+    dy = max(b[1] - uv[1], 0.0, uv[1] - b[3])
+    return float(np.hypot(dx, dy))
+
+
+def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Share of known pixels ``[N]`` inside each normalised box ``[N, 4]`` over the square mask
+    ``known bool [S, S]``; a pixel counts when its centre lies in the box."""
+    s = known.shape[0]
+    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    x0, y0, x1, y1 = px.T
+    n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+    area = np.maximum((x1 - x0) * (y1 - y0), 1)
+    return n / area

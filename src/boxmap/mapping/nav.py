@@ -1,0 +1,162 @@
+"""The planning graph Ĝ^nav (paper §V.A) built from Ĝ^topo and the robot position.
+
+Nodes (positions in world continuous pixels ``(u, v)``):
+
+* ``("door", k)`` for every open door, at the door box centre, joined to the two room boxes it connects
+  (step 1 of §V.A);
+* doors of the same room (same multi-box group) are joined to each other (step 2);
+* ``("box", i)`` for every room box, at the point interpolated between the box centroid ``c`` and its
+  associated door ``d``: ``c + alpha * (d - c)`` (step 3). The associated door of a box is the one of its
+  doors the robot reaches first (shortest path on the door subgraph), i.e. the door it would enter by;
+  a box without a door sits at its centroid. ``alpha = 0`` is the centroid, ``alpha = 1`` the door;
+* boxes of one multi-box room are joined to each other (the edges without door of Ĝ^topo);
+* ``"robot"``, joined to the box(es) it stands in, to the doors of its room and to the neighbouring boxes
+  through those doors (the extended Ĝ^nav of Fig. 5c). A robot inside no box (a doorway, a box the network
+  missed) is joined to the door it stands in, else to the nearest box.
+
+Edge weights are Euclidean lengths in pixels (robot-neighbour edges: robot -> door -> box), so shortest
+paths on Ĝ^nav estimate travel lengths through doors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from boxmap.mapping.topo import TopoGraph, box_center, point_box_distance, point_in_box
+
+ROBOT = "robot"
+
+
+def _d(a, b) -> float:
+    return float(np.hypot(a[0] - b[0], a[1] - b[1]))
+
+
+@dataclass
+class NavGraph:
+    """Ĝ^nav and what the strategies read from it."""
+
+    graph: nx.Graph
+    pos: dict
+    groups: list[list[int]]
+    group_of: dict[int, int]
+    robot_groups: set[int]
+    entry_door: dict[int, int | None] = field(default_factory=dict)
+    _dist: dict | None = None
+
+    def dist_from_robot(self) -> dict:
+        if self._dist is None:
+            self._dist = nx.single_source_dijkstra_path_length(self.graph, ROBOT, weight="weight")
+        return self._dist
+
+    def path_from_robot(self, node) -> list:
+        try:
+            return nx.dijkstra_path(self.graph, ROBOT, node, weight="weight")
+        except nx.NetworkXNoPath:
+            return []
+
+    def group_target(self, gi: int, boxes=None) -> tuple[int, float]:
+        """``(box id, nav distance)`` of the box of room ``gi`` (among ``boxes``, default all) nearest to the
+        robot (inf: unreachable)."""
+        dist = self.dist_from_robot()
+        boxes = list(boxes) if boxes else self.groups[gi]
+        best, bd = boxes[0], np.inf
+        for k in boxes:
+            v = dist.get(("box", k), np.inf)
+            if v < bd:
+                best, bd = k, v
+        return best, float(bd)
+
+    def distance_matrix(self, boxes: list[int]) -> np.ndarray:
+        """Shortest nav lengths between ``("box", i)`` nodes ``[n, n]`` (inf where disconnected)."""
+        n = len(boxes)
+        out = np.full((n, n), np.inf)
+        for a, ka in enumerate(boxes):
+            d = nx.single_source_dijkstra_path_length(self.graph, ("box", ka), weight="weight")
+            for b, kb in enumerate(boxes):
+                out[a, b] = d.get(("box", kb), np.inf)
+        return out
+
+    def nearest_door(self, box: int):
+        """The door a path from the robot to ``box`` passes last (the door it enters by), or None."""
+        path = self.path_from_robot(("box", box))
+        doors = [n[1] for n in path if isinstance(n, tuple) and n[0] == "door"]
+        if doors:
+            return doors[-1]
+        return self.entry_door.get(box)
+
+
+def build_nav(topo: TopoGraph, robot_uv, alpha: float = 0.5, robot_margin_px: float = 1.0) -> NavGraph:
+    """Ĝ^nav of ``topo`` with the robot at continuous pixel ``robot_uv`` (see the module docstring)."""
+    robot_uv = (float(robot_uv[0]), float(robot_uv[1]))
+    groups = topo.room_groups()
+    group_of = {k: gi for gi, grp in enumerate(groups) for k in grp}
+    boxes = {k: r.box for k, r in topo.rooms.items()}
+    centre = {k: box_center(b) for k, b in boxes.items()}
+    doors = {k: d for k, d in topo.doors.items() if d.open and d.rooms[0] in boxes and d.rooms[1] in boxes}
+    dpos = {k: box_center(d.box) for k, d in doors.items()}
+    door_groups = {k: {group_of[d.rooms[0]], group_of[d.rooms[1]]} for k, d in doors.items()}
+
+    # where the robot is
+    inside = [k for k, b in boxes.items() if point_in_box(robot_uv, b, robot_margin_px)]
+    in_door = [k for k, d in doors.items() if point_in_box(robot_uv, d.box, robot_margin_px)]
+    if not inside and not in_door and boxes:
+        inside = [min(boxes, key=lambda k: point_box_distance(robot_uv, boxes[k]))]
+    robot_groups = {group_of[k] for k in inside}
+
+    # stage A: which door the robot reaches first, per box
+    ga = nx.Graph()
+    ga.add_node(ROBOT)
+    for k in doors:
+        ga.add_node(k)
+        if door_groups[k] & robot_groups or k in in_door:
+            ga.add_edge(ROBOT, k, weight=_d(robot_uv, dpos[k]))
+    dk = sorted(doors)
+    for i, a in enumerate(dk):
+        for b in dk[i + 1:]:
+            if door_groups[a] & door_groups[b]:
+                ga.add_edge(a, b, weight=_d(dpos[a], dpos[b]))
+    dist_a = nx.single_source_dijkstra_path_length(ga, ROBOT, weight="weight")
+
+    pos: dict = {ROBOT: robot_uv}
+    entry: dict[int, int | None] = {}
+    for k, c in centre.items():
+        own = [d for d, door in doors.items() if k in door.rooms]
+        if not own or group_of[k] in robot_groups:
+            entry[k] = None
+            pos[("box", k)] = (float(c[0]), float(c[1]))
+            continue
+        e = min(own, key=lambda d: (dist_a.get(d, np.inf), _d(robot_uv, dpos[d])))
+        entry[k] = e
+        p = c + alpha * (dpos[e] - c)
+        pos[("box", k)] = (float(p[0]), float(p[1]))
+    for k in doors:
+        pos[("door", k)] = (float(dpos[k][0]), float(dpos[k][1]))
+
+    g = nx.Graph()
+    for n, p in pos.items():
+        g.add_node(n, pos=p)
+    for k, d in doors.items():
+        for r in d.rooms:
+            g.add_edge(("door", k), ("box", r), weight=_d(pos[("door", k)], pos[("box", r)]))
+    for i, a in enumerate(dk):
+        for b in dk[i + 1:]:
+            if door_groups[a] & door_groups[b]:
+                g.add_edge(("door", a), ("door", b), weight=_d(dpos[a], dpos[b]))
+    for a, b in topo.same_room_edges():
+        g.add_edge(("box", a), ("box", b), weight=_d(pos[("box", a)], pos[("box", b)]))
+    # the robot node
+    for k in inside:
+        g.add_edge(ROBOT, ("box", k), weight=_d(robot_uv, pos[("box", k)]))
+    for k in doors:
+        if door_groups[k] & robot_groups or k in in_door:
+            w = _d(robot_uv, dpos[k])
+            g.add_edge(ROBOT, ("door", k), weight=w)
+            for r in doors[k].rooms:
+                if group_of[r] not in robot_groups:
+                    w2 = w + _d(dpos[k], pos[("box", r)])
+                    if not g.has_edge(ROBOT, ("box", r)) or g.edges[ROBOT, ("box", r)]["weight"] > w2:
+                        g.add_edge(ROBOT, ("box", r), weight=w2)
+    return NavGraph(g, pos, groups, group_of, robot_groups, entry)

@@ -1,0 +1,227 @@
+"""BoxMapLitModule: BoxMapNet + BoxMapCriterion, optimiser and scheduler from config, metrics and images.
+
+Batches come from :func:`boxmap.data.stream.collate`: ``input [B, 2, S, S]``, ``tsdf [B, S, S]`` and
+``targets`` (a list of per-sample box dicts). Logged:
+
+* ``train/loss`` and every loss term ``train/<term>``; ``val/...`` likewise;
+* ``val/room_f1`` (room boxes at IoU >= 0.5), ``val/door_f1``, ``val/room_precision``, ``val/room_recall``,
+  ``val/tsdf_mae`` (predicted rooms and doors rendered with hard gates vs. the ground truth), accumulated
+  over the whole validation set; ``train/room_f1`` and ``train/tsdf_mae`` on the batches that log images;
+* TensorBoard images every ``image_every_n_steps`` training steps and at each validation: input channels,
+  ground-truth TSDF, predicted TSDF, predicted boxes over the input (skipped without a logger).
+
+With ``loss=paper`` the Hungarian matching serves these metrics only, never the loss.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import lightning.pytorch as pl
+import numpy as np
+import torch
+from torch import nn
+
+from boxmap.errors import BoxMapError
+from boxmap.geometry.boxes import upper_pairs
+from boxmap.mapping.refine import measured_of_input, refine_prediction
+from boxmap.model import load_weights
+from boxmap.model.postprocess import outputs_to_predictions
+from boxmap.model.weights import load_net
+from boxmap.objectives.metrics import door_counts, f1_scores, predicted_tsdf, prediction_counts, room_counts
+from boxmap.training.images import prediction_panel
+
+
+class BoxMapLitModule(pl.LightningModule):
+    """Args:
+    net: the network (:class:`boxmap.model.BoxMapNet`).
+    criterion: :class:`boxmap.objectives.losses.BoxMapCriterion`.
+    optimizer: a partial ``torch.optim`` constructor (Hydra ``_partial_: true``) taking the parameters.
+    scheduler: optional partial LR scheduler taking the optimiser; stepped every training step.
+    gamma_px: TSDF truncation (the targets' and the rendering's).
+    image_every_n_steps: TensorBoard images every N training steps (0: never).
+    name: a label for the size preset (logged as a hyper-parameter).
+    net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
+    pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
+        model); their net must have the same architecture, but for the number of queries (the first
+        queries are copied, :func:`boxmap.model.load_weights`).
+    """
+    def __init__(
+        self,
+        net: nn.Module,
+        criterion: nn.Module,
+        optimizer: Callable | None = None,
+        scheduler: Callable | None = None,
+        gamma_px: float = 4.0,
+        image_every_n_steps: int = 200,
+        name: str = "",
+        net_config: dict | None = None,
+        pretrained: str | None = None,
+    ):
+        super().__init__()
+        if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
+            from omegaconf import OmegaConf
+
+            net_config = OmegaConf.to_container(net_config, resolve=True)
+        self.save_hyperparameters(ignore=["net", "criterion", "optimizer", "scheduler"], logger=False)
+        self.net = net
+        self.criterion = criterion
+        self.optimizer_factory = optimizer
+        self.scheduler_factory = scheduler
+        self.gamma_px = float(gamma_px)
+        self.image_every_n_steps = int(image_every_n_steps)
+        self._val_counts = None
+        if pretrained:
+
+            src, _ = load_net(pretrained)
+            try:
+                load_weights(self.net, src.state_dict())
+            except RuntimeError as e:
+                raise BoxMapError(
+                    f"{pretrained}: pretrained weights do not fit model={name} ({str(e).splitlines()[0]})"
+                ) from None
+
+    def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+        return self.net(x)
+
+    # --- steps ---------------------------------------------------------------------------------------
+    @staticmethod
+    def targets_of(batch: dict) -> list[dict]:
+        return [
+            {**t, "tsdf": batch["tsdf"][b], "input": batch["input"][b]}
+            for b, t in enumerate(batch["targets"])
+        ]
+
+    def _losses(self, batch, stage: str):
+        out = self.net(batch["input"])
+        losses = self.criterion(
+            out, self.targets_of(batch), step=self.global_step if stage == "train" else None
+        )
+        bs = batch["input"].shape[0]
+        logs = {f"{stage}/{k.split('/', 1)[1]}": v.detach() for k, v in losses.items() if k != "loss/total"}
+        on = {"on_step": stage == "train", "on_epoch": stage != "train", "batch_size": bs}
+        self.log_dict(logs, prog_bar=False, **on)
+        self.log(f"{stage}/loss", losses["loss/total"].detach(), prog_bar=True, **on)
+        return out, losses["loss/total"]
+
+    def training_step(self, batch, batch_idx):
+        out, loss = self._losses(batch, "train")
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"non-finite training loss {float(loss)} at step {self.global_step}")
+        if self.image_every_n_steps and self.global_step % self.image_every_n_steps == 0:
+            counts = self._counts(out, batch)
+            self.log_dict(
+                {
+                    "train/room_f1": f1_scores(*counts["room"])["f1"],
+                    "train/tsdf_mae": counts["mae"] / counts["n"],
+                },
+                batch_size=batch["input"].shape[0],
+            )
+            self._log_images(out, batch, "train")
+        return loss
+
+    def on_validation_epoch_start(self) -> None:
+        z = [0, 0, 0]
+        self._val_counts = {"room": z, "door": z, "room_refined": z, "door_refined": z, "mae": 0.0, "n": 0}
+
+    def validation_step(self, batch, batch_idx):
+        out, _ = self._losses(batch, "val")
+        c = self._counts(out, batch, refined=True)
+        acc = self._val_counts
+        for k in ("room", "door", "room_refined", "door_refined"):
+            acc[k] = [a + b for a, b in zip(acc[k], c[k], strict=True)]
+        acc["mae"] += c["mae"]
+        acc["n"] += c["n"]
+        if batch_idx == 0:
+            self._log_images(out, batch, "val")
+
+    def on_validation_epoch_end(self) -> None:
+        acc = self._val_counts
+        if not acc or acc["n"] == 0:
+            return
+        room, door = f1_scores(*acc["room"]), f1_scores(*acc["door"])
+        self.log_dict(
+            {
+                "val/room_f1": room["f1"],
+                "val/room_precision": room["precision"],
+                "val/room_recall": room["recall"],
+                "val/door_f1": door["f1"],
+                "val/tsdf_mae": acc["mae"] / acc["n"],
+            },
+            prog_bar=True,
+        )
+        # the same after refinement on the measured map (boxmap.mapping.refine; doors: measured openings only)
+        self.log_dict(
+            {
+                "val/room_f1_refined": f1_scores(*acc["room_refined"])["f1"],
+                "val/door_f1_refined": f1_scores(*acc["door_refined"])["f1"],
+            }
+        )
+
+    def test_step(self, batch, batch_idx):
+        return self.validation_step(batch, batch_idx)
+
+    on_test_epoch_start = on_validation_epoch_start
+    on_test_epoch_end = on_validation_epoch_end
+
+    # --- metrics and pictures ------------------------------------------------------------------------
+    @torch.no_grad()
+    def _counts(self, out, batch, refined: bool = False) -> dict:
+        """tp / predicted / ground-truth counts of rooms and doors, and the summed TSDF MAE; with
+        ``refined`` also those of the predictions refined on the measured map (``batch["measured"]``
+        when the data provide it, else the input's channels, exact in pre-training)."""
+        room = list(room_counts(out, batch["targets"]))
+        door = list(door_counts(out, batch["targets"]))
+        h, w = batch["tsdf"].shape[-2:]
+        pred = predicted_tsdf(out, h, w, self.gamma_px)
+        mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
+        c = {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        if refined:
+
+            inputs = batch["input"].cpu().numpy()
+            measured = batch.get("measured")
+            preds = [
+                refine_prediction(
+                    p,
+                    measured[b].cpu().numpy() if measured is not None else measured_of_input(inputs[b]),
+                    keep_unmeasured=False,
+                )
+                for b, p in enumerate(outputs_to_predictions(out))
+            ]
+            rc = prediction_counts(preds, batch["targets"])
+            c["room_refined"], c["door_refined"] = list(rc["room"]), list(rc["door"])
+        return c
+
+    @torch.no_grad()
+    def _log_images(self, out, batch, stage: str, n: int = 4) -> None:
+        exp = getattr(self.logger, "experiment", None) if self.logger is not None else None
+        if exp is None or not hasattr(exp, "add_image"):
+            return
+        h, w = batch["tsdf"].shape[-2:]
+        pred = predicted_tsdf(out, h, w, self.gamma_px).cpu().numpy()
+        keep = (out["pred_logits"].sigmoid() >= 0.5).cpu().numpy()
+        dboxes = upper_pairs(out["door_boxes"]).cpu().numpy()
+        dkeep = (upper_pairs(out["door_logits"]).sigmoid() >= 0.5).cpu().numpy()
+        rows = []
+        for b in range(min(n, batch["input"].shape[0])):
+            rows.append(
+                prediction_panel(
+                    batch["input"][b].cpu().numpy(),
+                    batch["tsdf"][b].cpu().numpy(),
+                    pred[b],
+                    out["pred_boxes"][b].cpu().numpy()[keep[b]],
+                    dboxes[b][dkeep[b]],
+                    batch["targets"][b]["room_boxes"].cpu().numpy(),
+                )
+            )
+        img = np.concatenate(rows, axis=0)
+        exp.add_image(f"{stage}/predictions", img, self.global_step, dataformats="HWC")
+
+    # --- optimisation --------------------------------------------------------------------------------
+    def configure_optimizers(self):
+        factory = self.optimizer_factory or (lambda params: torch.optim.AdamW(params, lr=3e-4))
+        opt = factory(params=self.parameters())
+        if self.scheduler_factory is None:
+            return opt
+        sched = self.scheduler_factory(optimizer=opt)
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step", "frequency": 1}}

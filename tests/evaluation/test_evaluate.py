@@ -1,0 +1,110 @@
+"""``python -m boxmap.evaluate``: outputs, the summary schema, skipping finished episodes, clear errors."""
+
+import csv
+import json
+import subprocess
+import sys
+
+from hydra import compose, initialize_config_dir
+
+import boxmap.explore.batch as batch
+from boxmap.configs import CONF_DIR
+from boxmap.evaluation.run import evaluate
+from boxmap.world.plans import load_plans
+
+
+def cfg(out, *extra):
+    with initialize_config_dir(CONF_DIR, version_base="1.3"):
+        return compose("evaluate", overrides=[
+            "eval.n_plans=1", "eval.n_starts=1", "eval.strategies=[greedy,frontier]", "eval.predictor=oracle",
+            "eval.progress=false", f"out={out}", *extra])
+
+
+def test_writes_every_output_and_a_rerun_skips_finished_episodes(tmp_path, monkeypatch):
+    out = tmp_path / "ev"
+    summary = evaluate(cfg(out))
+    for name in ("summary.json", "episodes.csv", "table.md", "violin.png", "details.json",
+                 "progression_greedy.png", "progression_frontier.png"):
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert s == summary and set(s) == {"strategies", "plans", "n_starts"}
+    assert (s["plans"], s["n_starts"]) == (1, 1)
+    for name in ("greedy", "frontier"):
+        assert set(s["strategies"][name]) == {"steps", "updates", "memory_bytes", "ssim", "hamming",
+                                              "success", "episodes"}
+        assert s["strategies"][name]["episodes"] == 1
+    assert s["strategies"]["greedy"]["memory_bytes"] < s["strategies"]["frontier"]["memory_bytes"]
+    rows = list(csv.DictReader(open(out / "episodes.csv")))
+    assert [r["strategy"] for r in rows] == ["greedy", "frontier"]
+    assert "BoxMap Greedy (C1)" in (out / "table.md").read_text()
+
+    calls = []
+    monkeypatch.setattr(batch, "run_one", lambda *a, **k: calls.append(a))
+    assert evaluate(cfg(out)) == summary
+    assert calls == []
+
+
+def test_missing_weights_is_one_line_exit_2(tmp_path):
+    missing = tmp_path / "nope.pt"
+    p = subprocess.run([sys.executable, "-m", "boxmap.evaluate", f"eval.weights={missing}", "eval.n_plans=1",
+                        "eval.n_starts=1", "eval.strategies=[greedy]", f"out={tmp_path / 'o'}"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2
+    err = p.stderr.strip().splitlines()
+    assert len(err) == 1 and "nope.pt" in err[0] and "not found" in err[0]
+
+
+def test_exploration_callback_logs_table_and_figures(tmp_path):
+    from types import SimpleNamespace
+
+    from lightning.pytorch.loggers import TensorBoardLogger
+
+    from boxmap.model import BoxMapNet
+    from boxmap.training.callbacks import ExplorationEvalCallback
+
+    net = BoxMapNet(backbone_channels=(8, 16, 32, 64), d_model=32, nhead=4, num_encoder_layers=1,
+                    num_decoder_layers=1, dim_feedforward=64, num_queries=4, decoder="detr",
+                    query_init="spread")
+    logger = TensorBoardLogger(tmp_path, name="tb")
+    trainer = SimpleNamespace(sanity_checking=False, is_global_zero=True, global_step=7, current_epoch=0,
+                              log_dir=str(tmp_path), default_root_dir=str(tmp_path), loggers=[logger])
+    module = SimpleNamespace(net=net, gamma_px=4.0)
+    cb = ExplorationEvalCallback(every_n_val=2, n_plans=1, n_starts=1, strategies=["greedy", "frontier"],
+                                 max_updates=4)
+    cb.on_validation_end(trainer, module)
+    assert cb.last_summary is None  # first validation: not due
+    cb.on_validation_end(trainer, module)
+    assert cb.last_summary["strategies"]["frontier"]["episodes"] == 1
+    assert "Occ. Standard (C3)" in cb.last_table
+    logger.experiment.flush()
+    assert list((tmp_path / "tb").rglob("events.out.tfevents.*"))
+    assert (tmp_path / "exploration" / "step000007" / "progression_greedy.png").is_file()
+    trainer.loggers = []  # no logger: still runs
+    cb.run(trainer, module)
+
+
+def test_generated_plans_come_from_the_split_asked_for():
+    import pytest
+
+    from boxmap.errors import BoxMapError
+
+    test = load_plans(None, 2)
+    val = load_plans(None, 2, split="val")
+    assert [n for n, _ in test] == ["gen-1100000-5", "gen-1100001-5"]
+    assert [n for n, _ in val] == ["gen-1000000-5", "gen-1000001-5"]
+    with pytest.raises(BoxMapError, match="eval.split"):
+        load_plans(None, 2, split="tset")
+
+
+def test_predictor_kinds_and_a_bad_one():
+    import numpy as np
+    import pytest
+
+    from boxmap.errors import BoxMapError
+
+    none = batch.make_predictor(kind="none")
+    pred = none.predict(np.zeros((2, 128, 128), np.float32), (64, 64))
+    assert len(pred.room_boxes) == 0 and len(pred.door_boxes) == 0
+    assert batch.make_predictor(kind="oracle") == "oracle"
+    with pytest.raises(BoxMapError, match="eval.predictor"):
+        batch.make_predictor(kind="orcale")

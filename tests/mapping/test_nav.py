@@ -1,0 +1,59 @@
+"""Ĝ^nav: door nodes on their room pair, doors of a room joined, interpolated positions, the robot node."""
+
+import numpy as np
+import pytest
+
+from boxmap.mapping import ROBOT, build_nav
+from boxmap.mapping.predictors import OraclePredictor
+from boxmap.mapping.topo import TopoGraph, box_center
+from boxmap.world.generate import generate
+from boxmap.world.raster import rasterize
+
+
+@pytest.fixture(scope="module")
+def topo():
+    w = rasterize(generate(1_100_000, 5))
+    t = TopoGraph(w.occupancy.shape)
+    t.update(OraclePredictor(w).predict(None, (40, 50)), (40, 50), check_map=w.occupancy)
+    return w, t
+
+
+def test_structure(topo):
+    w, t = topo
+    robot_uv = (50.5, 40.5)
+    nav = build_nav(t, robot_uv, alpha=0.5)
+    g = nav.graph
+    groups = nav.group_of
+    for k, d in t.doors.items():
+        a, b = d.rooms
+        assert g.has_edge(("door", k), ("box", a)) and g.has_edge(("door", k), ("box", b))
+    # doors of one room are joined
+    for k1, d1 in t.doors.items():
+        for k2, d2 in t.doors.items():
+            if k1 < k2 and {groups[r] for r in d1.rooms} & {groups[r] for r in d2.rooms}:
+                assert g.has_edge(("door", k1), ("door", k2))
+    # boxes of a multi-box room are joined without door
+    for a, b in t.same_room_edges():
+        assert g.has_edge(("box", a), ("box", b))
+    # the robot is joined to the box it stands in
+    inside = [k for k, r in t.rooms.items() if r.box[0] <= 50.5 < r.box[2] and r.box[1] <= 40.5 < r.box[3]]
+    assert inside and all(g.has_edge(ROBOT, ("box", k)) for k in inside)
+    # connected plan: every box reachable on the graph
+    d = nav.dist_from_robot()
+    assert all(np.isfinite(d[("box", k)]) for k in t.rooms)
+
+
+def test_room_positions_interpolate_centroid_to_entry_door(topo):
+    w, t = topo
+    robot_uv = (50.5, 40.5)
+    for alpha in (0.0, 0.5, 1.0):
+        nav = build_nav(t, robot_uv, alpha=alpha)
+        for k, e in nav.entry_door.items():
+            c = box_center(t.rooms[k].box)
+            p = np.array(nav.pos[("box", k)])
+            if e is None:
+                np.testing.assert_allclose(p, c)
+            else:
+                np.testing.assert_allclose(p, c + alpha * (box_center(t.doors[e].box) - c))
+    nav = build_nav(t, robot_uv, alpha=0.5)
+    assert any(e is not None for e in nav.entry_door.values())
