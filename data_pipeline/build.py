@@ -35,6 +35,7 @@ from boxmap.data.shards import MANIFEST, SHARD_GLOB, ShardWriter
 from boxmap.data.stream import episode_samples
 from boxmap.errors import BoxMapError
 from boxmap.explore.episode import ExploreConfig
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import SPLITS, PlanSource
 
 _STATE: dict = {}
@@ -95,7 +96,7 @@ def build(
     plans: int = 400,
     n_rooms: tuple[int, int] = (3, 6),
     starts_per_plan: int = 1,
-    gamma_px: float = 4.0,
+    gamma_px: float = GAMMA_PX,
     max_updates: int = 30,
     min_observed: float = 0.05,
     min_observed_door: float = 0.25,
@@ -203,7 +204,7 @@ def parser():
     p.add_argument("--rooms", type=int, nargs=2, default=[3, 6], metavar=("LO", "HI"),
                    help="rooms per plan, inclusive range (conf/data/stream.yaml n_rooms)")
     p.add_argument("--starts-per-plan", type=int, default=1, help="episodes per plan, each from a new start")
-    p.add_argument("--gamma-px", type=float, default=4.0, help="TSDF truncation recorded for the targets")
+    p.add_argument("--gamma-px", type=float, default=GAMMA_PX, help="TSDF truncation recorded for the targets")
     p.add_argument("--max-updates", type=int, default=30, help="map updates per episode (ExploreConfig)")
     p.add_argument("--min-observed", type=float, default=0.05,
                    help="room boxes are labels when this share of their pixels is measured (data.labels)")

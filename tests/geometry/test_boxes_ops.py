@@ -5,7 +5,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boxmap.geometry import (
+from boxmap.geometry.boxes import (
     EDGE_PAIRS,
     box_cxcywh_to_xyxy,
     box_iou,

@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 import torch
 
-from boxmap.geometry import box_tsdf, composite_diamond, composite_tsdf, door_diamond, render_boxmap, tsdf_1d
+from boxmap.geometry.tsdf import (
+    box_tsdf,
+    composite_diamond,
+    composite_tsdf,
+    door_diamond,
+    render_boxmap,
+    tsdf_1d,
+)
 from boxmap.world.floorplan import Box, Floorplan, Room
 from boxmap.world.grid import GridSpec
 from boxmap.world.raster import rasterize, tsdf_from_occupancy

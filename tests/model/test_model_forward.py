@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from boxmap.geometry import room_adjacency
+from boxmap.geometry.boxes import room_adjacency
 from boxmap.model import PRESETS, BoxMapNet, build_boxmap_net, count_parameters, reference_boxes
 
 TINY = dict(

@@ -9,7 +9,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from synthetic import make_batch  # noqa: E402
 
-from boxmap.geometry import box_iou  # noqa: E402
+from boxmap.geometry.boxes import box_iou  # noqa: E402
 from boxmap.model import BoxMapNet  # noqa: E402
 from boxmap.objectives.losses import BoxMapCriterion  # noqa: E402
 from boxmap.objectives.metrics import door_f1, room_f1  # noqa: E402

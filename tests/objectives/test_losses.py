@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from boxmap.geometry import box_tsdf
+from boxmap.geometry.tsdf import box_tsdf
 from boxmap.model import BoxMapNet
 from boxmap.objectives.losses import (
     MATCHED_TERMS,
@@ -229,7 +229,8 @@ def test_box_tsdf_target_consistency():
 
 def test_tsdf_loss_matches_a_direct_render_over_all_pairs():
     """Dropping the closed (non-adjacent) door pairs inside TSDFLoss changes nothing."""
-    from boxmap.geometry import render_boxmap, upper_pairs
+    from boxmap.geometry.boxes import upper_pairs
+    from boxmap.geometry.tsdf import render_boxmap
 
     targets = [_target(p) for p in _plans()]
     _, out = _outputs(m=5, seed=4)

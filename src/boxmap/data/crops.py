@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.pixel_boxes import observed_fraction
 from boxmap.world.grid import CROP_SIZE, crop_boxes, crop_centered, occupancy_to_channel
 from boxmap.world.raster import Raster, signed_distance
@@ -38,7 +39,7 @@ class CropMaker:
     def __init__(
         self,
         world: Raster,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         size: int = CROP_SIZE,
         min_visible: float = 0.3,
         min_observed: float = 0.0,

@@ -10,6 +10,7 @@ from torch.utils.data import DataLoader
 from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.shards import ShardDataset
 from boxmap.data.stream import ExplorationCrops, collate
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import SPLITS, PlanSource
 
 
@@ -32,7 +33,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         self,
         batch_size: int = 16,
         num_workers: int = 1,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         n_rooms=(3, 6),
         shards: str | None = None,
         plans: str | None = None,

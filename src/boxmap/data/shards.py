@@ -45,6 +45,7 @@ from torch.utils.data import IterableDataset, get_worker_info
 from boxmap.data.augment import random_dihedral
 from boxmap.data.stream import shard_index
 from boxmap.errors import FormatError
+from boxmap.geometry.conventions import GAMMA_PX
 
 FORMAT = "boxmap-shards"
 FORMAT_VERSION = 1
@@ -175,7 +176,7 @@ class ShardWriter:
     ``manifest.json`` is an unfinished build.
     """
 
-    def __init__(self, folder: str | Path, shard_size: int = 256, gamma_px: float = 4.0):
+    def __init__(self, folder: str | Path, shard_size: int = 256, gamma_px: float = GAMMA_PX):
         if shard_size <= 0:
             raise ValueError(f"shard_size must be positive, got {shard_size}")
         self.folder = Path(folder)

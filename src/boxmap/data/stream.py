@@ -22,6 +22,7 @@ from boxmap.data.augment import random_dihedral
 from boxmap.data.crops import CropMaker
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.strategies.frontier import FrontierStrategy
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import PlanSource
 from boxmap.world.raster import rasterize
 
@@ -84,7 +85,7 @@ class ExplorationCrops(IterableDataset):
         self,
         source: PlanSource | dict,
         starts_per_plan: int = 1,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         length: int | None = None,
         epochs: int | None = None,
         augment: bool = False,

@@ -25,11 +25,11 @@ from __future__ import annotations
 import numpy as np
 from skimage.metrics import structural_similarity
 
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.grid import FREE
 from boxmap.world.raster import tsdf_from_occupancy
 
 SSIM_KW = {"data_range": 2.0, "win_size": 7, "gaussian_weights": False}
-GAMMA_PX = 4.0
 
 
 def ssim(a: np.ndarray, b: np.ndarray) -> float:

@@ -66,6 +66,7 @@ import cv2
 import networkx as nx
 import numpy as np
 
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.pixel_boxes import (  # noqa: F401 - part of the graph's API
     box_area_np,
     box_cells,
@@ -632,7 +633,7 @@ class TopoGraph:
         out[free] = FREE
         return out
 
-    def tsdf(self, gamma_px: float = 4.0, shape=None) -> np.ndarray:
+    def tsdf(self, gamma_px: float = GAMMA_PX, shape=None) -> np.ndarray:
         """TSDF ``float32 [H, W]`` of :meth:`render` (everything not FREE is wall)."""
         return tsdf_from_occupancy(self.render(shape), gamma_px)
 

@@ -17,6 +17,7 @@ import torch
 
 from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.model.boxmap import BoxMapNet
 from boxmap.model.postprocess import CropPrediction, outputs_to_predictions
 
@@ -37,7 +38,7 @@ class Predictor:
     """A BoxMapNet in eval mode that predicts rooms and doors of crops ``[2, 128, 128]``."""
 
     def __init__(
-        self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = 4.0, device: str = "cpu"
+        self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = GAMMA_PX, device: str = "cpu"
     ):
         self.net = net.to(device).eval()
         self.threshold = float(threshold)
@@ -81,12 +82,12 @@ def load_net(path: str | Path | None = None) -> tuple[torch.nn.Module, float]:
     if not isinstance(blob, dict):
         raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint")
     if blob.get("format") == "boxmap-weights":
-        cfg, state, gamma = blob["net"], blob["state_dict"], float(blob.get("gamma_px", 4.0))
+        cfg, state, gamma = blob["net"], blob["state_dict"], float(blob.get("gamma_px", GAMMA_PX))
     elif "state_dict" in blob and "hyper_parameters" in blob:
         hp = blob["hyper_parameters"]
         state = {k[4:]: v for k, v in blob["state_dict"].items() if k.startswith("net.")}
         cfg = hp.get("net_config") or _legacy_net_config(path, state)
-        gamma = float(hp.get("gamma_px", 4.0))
+        gamma = float(hp.get("gamma_px", GAMMA_PX))
     else:
         raise BoxMapError(f"{path}: neither a BoxMap weights file nor a Lightning checkpoint")
     cfg = {k: v for k, v in dict(cfg).items() if k != "_target_"}

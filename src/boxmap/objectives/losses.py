@@ -23,6 +23,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from boxmap.geometry.boxes import box_iou, generalized_box_iou, upper_pairs
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.tsdf import composite_diamond, composite_tsdf
 from boxmap.objectives.matcher import HungarianMatcher, door_pair_targets
 
@@ -98,7 +99,7 @@ class TSDFLoss(nn.Module):
 
     def __init__(
         self,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         door_weight: float = 4.0,
         near_zero: float = 0.25,
         doors_in_map: bool = True,
@@ -297,7 +298,7 @@ class BoxMapCriterion(nn.Module):
         self,
         mode: str = "matched",
         weights: Mapping[str, float] | None = None,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         hybrid_switch_step: int = 0,
         hybrid_fade_steps: int = 1000,
         hybrid_floor: float = 0.1,

@@ -31,6 +31,7 @@ import torch
 
 from boxmap.explore.batch import evaluate_plans
 from boxmap.explore.summary import table_markdown
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.model.weights import Predictor
 from boxmap.world.plans import load_plans
@@ -85,7 +86,7 @@ class ExplorationEvalCallback(pl.Callback):
 
     def run(self, trainer, pl_module) -> dict:
         net = copy.deepcopy(pl_module.net).cpu().eval()
-        gamma = getattr(pl_module, "gamma_px", 4.0)
+        gamma = getattr(pl_module, "gamma_px", GAMMA_PX)
         predictor = ModelPredictor(Predictor(net, threshold=self.threshold, gamma_px=gamma))
         root = Path(trainer.log_dir or trainer.default_root_dir or ".")
         out = root / "exploration" / f"step{trainer.global_step:06d}"

@@ -24,6 +24,7 @@ from torch import nn
 
 from boxmap.errors import BoxMapError
 from boxmap.geometry.boxes import upper_pairs
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.mapping.refine import measured_of_input, refine_prediction
 from boxmap.model import load_weights
 from boxmap.model.postprocess import outputs_to_predictions
@@ -52,7 +53,7 @@ class BoxMapLitModule(pl.LightningModule):
         criterion: nn.Module,
         optimizer: Callable | None = None,
         scheduler: Callable | None = None,
-        gamma_px: float = 4.0,
+        gamma_px: float = GAMMA_PX,
         image_every_n_steps: int = 200,
         name: str = "",
         net_config: dict | None = None,

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.floorplan import Box, Floorplan
 from boxmap.world.grid import DEFAULT_RESOLUTION, FREE, OCCUPIED, GridSpec
 
-DEFAULT_GAMMA_PX: float = 4.0
 """Default TSDF truncation, in pixels."""
 
 
@@ -48,7 +48,7 @@ class Raster:
     door_boxes: np.ndarray
     door_rooms: np.ndarray
 
-    def tsdf(self, gamma: float = DEFAULT_GAMMA_PX) -> np.ndarray:
+    def tsdf(self, gamma: float = GAMMA_PX) -> np.ndarray:
         return tsdf_from_occupancy(self.occupancy, gamma)
 
     @property
@@ -121,7 +121,7 @@ def signed_distance(occupancy: np.ndarray, clip: float = 64.0) -> np.ndarray:
     return np.clip(sdf, -clip, clip).astype(np.float32)
 
 
-def tsdf_from_occupancy(occupancy: np.ndarray, gamma: float = DEFAULT_GAMMA_PX) -> np.ndarray:
+def tsdf_from_occupancy(occupancy: np.ndarray, gamma: float = GAMMA_PX) -> np.ndarray:
     """Ground-truth TSDF ``float32 [H, W]`` in ``[-1, 1]``: :func:`signed_distance` cut at ±gamma, / gamma."""
     if gamma <= 0:
         raise ValueError(f"gamma must be positive, got {gamma}")
