@@ -27,7 +27,8 @@ import numpy as np
 
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.pixel_boxes import observed_fraction
-from boxmap.world.grid import CROP_SIZE, crop_boxes, crop_centered, occupancy_to_channel
+from boxmap.mapping.inputs import input_channel
+from boxmap.world.grid import CROP_SIZE, crop_boxes, crop_centered
 from boxmap.world.raster import Raster, signed_distance
 
 SDF_CLIP_PX = 64.0
@@ -67,12 +68,12 @@ class CropMaker:
         ``min_observed`` is then still ``prev_map`` (when given) and the scan, never the prediction.
         """
         s = self.size
-        prev = occupancy_to_channel(crop_centered(prev_map, pose_rc, s)) if prev_map is not None else None
+        prev = input_channel(prev_map, pose_rc, s) if prev_map is not None else None
         if ch0 is None:
             ch0 = prev
         elif np.shape(ch0) != (s, s):
             raise ValueError(f"channel 0 must be [{s}, {s}], got {np.shape(ch0)}")
-        ch1 = occupancy_to_channel(crop_centered(scan_map, pose_rc, s))
+        ch1 = input_channel(scan_map, pose_rc, s)
         sdf = crop_centered(self.sdf, pose_rc, s, fill=-SDF_CLIP_PX)
         w = self.world
         rb, rkeep = self.crop_boxes(w.room_boxes, pose_rc)

@@ -29,10 +29,12 @@ from boxmap.data.crops import CropMaker
 from boxmap.data.stream import ExplorationCrops
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.strategies.frontier import FrontierStrategy
-from boxmap.mapping.refine import refine_prediction
+from boxmap.mapping.inputs import input_channel
+from boxmap.mapping.predictors import ModelPredictor
+from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
 from boxmap.model.weights import Predictor, weights_path_of
-from boxmap.world.grid import CROP_SIZE, UNKNOWN, crop_centered, occupancy_to_channel
+from boxmap.world.grid import CROP_SIZE, UNKNOWN, crop_centered
 from boxmap.world.raster import rasterize
 
 
@@ -71,20 +73,16 @@ def selfpred_samples(
     """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
     world = rasterize(plan)
     maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
-    predictor = model.refresh()
+    predictor = ModelPredictor(model.refresh())
     topo = TopoGraph(tuple(world.occupancy.shape))
     samples: list[dict] = []
 
     def grab(prev, local, pose):
-        ch0 = occupancy_to_channel(crop_centered(topo.render(), pose, CROP_SIZE))
-        s = maker.sample(prev, local, pose, plan_id, ch0=ch0)
-        pred = predictor.predict(s["input"])[0]
+        s = maker.sample(prev, local, pose, plan_id, ch0=input_channel(topo.render(), pose))
         # refined and checked on what has been measured, this scan included (as when exploring)
         measured = np.where(local != UNKNOWN, local, prev)
         s["measured"] = crop_centered(measured, pose, CROP_SIZE)  # channel 0 is not: refined metrics
-        if refine:  # as the graph strategies do (boxmap.explore.strategies.boxmap_base)
-            pred = refine_prediction(pred, s["measured"])
-        topo.update(pred, pose, check_map=measured)
+        graph_step(topo, predictor, s["input"], pose, measured, refine)
         samples.append(s)
 
     run_episode(

@@ -29,9 +29,10 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from boxmap.explore.episode import EpisodeState, ExploreConfig, sample_start
+from boxmap.mapping.inputs import network_input
 from boxmap.pathing import astar, find_frontiers
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
-from boxmap.world.grid import CROP_SIZE, crop_centered, occupancy_to_channel
+from boxmap.world.grid import CROP_SIZE
 
 
 class ExplorationEnv(EnvBase):
@@ -86,8 +87,7 @@ class ExplorationEnv(EnvBase):
 
     def _obs(self) -> dict:
         pose = self.robot.cell
-        x = np.stack([occupancy_to_channel(crop_centered(self.gmap.grid, pose, CROP_SIZE)),
-                      occupancy_to_channel(crop_centered(self.state.last_local, pose, CROP_SIZE))])
+        x = network_input(self.gmap.grid, self.state.last_local, pose)
         return {
             "local_map": torch.as_tensor(x, dtype=torch.float32, device=self.device),
             "pose": torch.as_tensor(np.array(pose, dtype=np.int64), device=self.device),

@@ -51,12 +51,13 @@ import numpy as np
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import _reachable_cell, choose_frontier
 from boxmap.explore.strategies.tours import BIG, best_tour
+from boxmap.mapping.inputs import network_input
 from boxmap.mapping.nav import build_nav
 from boxmap.mapping.predictors import OraclePredictor
-from boxmap.mapping.refine import refine_prediction
+from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph, box_cells, iou_np, point_in_box
 from boxmap.pathing import dijkstra_costs, find_frontiers, frontier_cells, frontier_rewards, traversable_mask
-from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
+from boxmap.world.grid import FREE, UNKNOWN
 
 
 @dataclass
@@ -157,11 +158,8 @@ class TopoStrategy:
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState) -> np.ndarray:
-        pose = state.robot.cell
         base = self.topo.render() if self.input_mode == "graph" else self._prev_grid
-        ch0 = occupancy_to_channel(crop_centered(base, pose, CROP_SIZE))
-        ch1 = occupancy_to_channel(crop_centered(state.last_local, pose, CROP_SIZE))
-        return np.stack([ch0, ch1]).astype(np.float32)
+        return network_input(base, state.last_local, state.robot.cell)
 
     def boxes_visited(self, boxes: list[np.ndarray], poses, grid: np.ndarray | None = None) -> list[bool]:
         """Per box of one room: measured from inside it, or (the room entered) seen for ``seen_share``."""
@@ -185,12 +183,8 @@ class TopoStrategy:
     def decide(self, state: EpisodeState) -> Decision:
         pose = state.robot.cell
         inputs = self.model_input(state)
-        pred = self._pred.predict(inputs, pose)
-        if self.refine and not isinstance(self.predictor, str):
-
-            measured = crop_centered(state.map.grid, pose, CROP_SIZE)
-            pred = refine_prediction(pred, measured, **self.refine_kwargs)
-        self.topo.update(pred, pose, check_map=state.map.grid)
+        refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
+        pred = graph_step(self.topo, self._pred, inputs, pose, state.map.grid, refine, self.refine_kwargs)
         self._prev_grid = state.map.grid.copy()
         self._grid = state.map.grid
         uv = (pose[1] + 0.5, pose[0] + 0.5)

@@ -26,10 +26,11 @@ import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier
+from boxmap.mapping.inputs import network_input
 from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.topo import box_cells, crop_to_world
 from boxmap.pathing import find_frontiers
-from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_centered, occupancy_to_channel
+from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN
 
 
 def completed_free(shape, pred, pose_rc, size: int = CROP_SIZE) -> np.ndarray:
@@ -99,8 +100,7 @@ class FrontierNNStrategy:
     def decide(self, state: EpisodeState) -> Decision:
         grid = state.map.grid
         pose = state.robot.cell
-        x = np.stack([occupancy_to_channel(crop_centered(self._prev, pose)),
-                      occupancy_to_channel(crop_centered(state.last_local, pose))]).astype(np.float32)
+        x = network_input(self._prev, state.last_local, pose)
         pred = self._pred.predict(x, pose)
         self._free = completed_free(grid.shape, pred, pose)
         self._prev = grid.copy()
