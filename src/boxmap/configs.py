@@ -1,4 +1,5 @@
-"""Where the Hydra configs live (``conf/`` at the repository root) and composing them outside ``@hydra.main``."""
+"""Where the Hydra configs live (``conf/`` at the repository root), and composing them outside
+``@hydra.main``."""
 
 from __future__ import annotations
 

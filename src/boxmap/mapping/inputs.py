@@ -18,5 +18,7 @@ def input_channel(grid: np.ndarray, pose_rc, size: int = CROP_SIZE) -> np.ndarra
 
 
 def network_input(before: np.ndarray, local: np.ndarray, pose_rc, size: int = CROP_SIZE) -> np.ndarray:
-    """``[2, S, S] float32`` from the world map before the measurement and the scan's world-frame local map."""
-    return np.stack([input_channel(before, pose_rc, size), input_channel(local, pose_rc, size)]).astype(np.float32)
+    """``[2, S, S] float32`` from the world map before the measurement and the scan's world-frame local
+    map."""
+    channels = [input_channel(before, pose_rc, size), input_channel(local, pose_rc, size)]
+    return np.stack(channels).astype(np.float32)

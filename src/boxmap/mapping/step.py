@@ -1,5 +1,6 @@
-"""One update of Ĝ^topo (paper §IV.E): input -> predict -> refine -> merge. Exploration and the fine-tuning
-rollouts both call :func:`graph_step`, so the graph a model is trained on is built as exploration builds it."""
+"""One update of Ĝ^topo (paper §IV.E): input -> predict -> refine -> merge. Exploration and the
+fine-tuning rollouts both call :func:`graph_step`, so the graph a model is trained on is built as
+exploration builds it."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ def graph_step(topo: TopoGraph, predictor, inputs: np.ndarray, pose_rc, measured
     (:mod:`boxmap.mapping.predictors`)."""
     pred = predictor.predict(inputs, pose_rc)
     if refine:
-        pred = refine_prediction(pred, crop_centered(measured, pose_rc, topo.crop_size), **(refine_kwargs or {}))
+        crop = crop_centered(measured, pose_rc, topo.crop_size)
+        pred = refine_prediction(pred, crop, **(refine_kwargs or {}))
     topo.update(pred, pose_rc, check_map=measured)
     return pred
