@@ -6,14 +6,10 @@ import torch
 
 from boxmap.data.crops import CropMaker
 from boxmap.geometry.boxes import box_iou
-from boxmap.mapping.refine import (
-    closed_rooms,
-    door_openings,
-    measured_of_input,
-    merge_closed_rooms,
-    refine_prediction,
-    snap_box,
-)
+from boxmap.mapping.openings import door_openings
+from boxmap.mapping.refine import measured_of_input, refine_prediction
+from boxmap.mapping.snapping import snap_box
+from boxmap.mapping.whole_rooms import closed_rooms, mend_walls, merge_closed_rooms
 from boxmap.model.postprocess import CropPrediction
 from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN, crop_centered, occupancy_to_channel
@@ -194,8 +190,6 @@ def test_network_boxes_are_trimmed_out_of_rooms_seen_whole():
 
 
 def test_mend_walls_fills_grazed_wall_dots_but_not_doorways():
-    from boxmap.mapping.refine import mend_walls
-
     grid = np.full((12, 20), FREE, np.uint8)
     grid[5, :] = OCCUPIED  # a 2-px wall: the first row measured ...
     grid[6, :] = OCCUPIED

@@ -76,7 +76,9 @@ from boxmap.geometry.pixel_boxes import (  # noqa: F401 - part of the graph's AP
     point_box_distance,
     point_in_box,
 )
-from boxmap.mapping.refine import _door_pair, _door_sides, closed_rooms, door_openings, snap_box, trim_out
+from boxmap.mapping.openings import boxes_joined_by_door, door_openings, points_across_door
+from boxmap.mapping.snapping import snap_box
+from boxmap.mapping.whole_rooms import closed_rooms, trim_out
 from boxmap.world.grid import CROP_SIZE, FREE, OCCUPIED, UNKNOWN, crop_to_world, world_to_crop  # noqa: F401
 from boxmap.world.raster import tsdf_from_occupancy
 
@@ -597,7 +599,7 @@ class TopoGraph:
         ids = sorted(g.rooms)
         boxes = np.array([g.rooms[k].box for k in ids]).reshape(-1, 4)
         for box, axis in zip(dboxes, axes, strict=True):
-            i, j = _door_pair(boxes, *_door_sides(box, int(axis)))
+            i, j = boxes_joined_by_door(boxes, *points_across_door(box, int(axis)))
             if i < 0:
                 continue
             pair = (min(ids[i], ids[j]), max(ids[i], ids[j]))

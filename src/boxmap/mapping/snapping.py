@@ -1,0 +1,63 @@
+"""Room box edges snapped onto measured walls: each edge moves by a few pixels to where the map shows wall
+outside and free space inside (crop refinement and the update of Ĝ^topo share it)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boxmap.world.grid import FREE, OCCUPIED
+
+
+def snap_box(
+    box, grid: np.ndarray, snap_px: int = 4, min_share: float = 0.5, min_side: float = 2.0
+) -> np.ndarray:
+    """``box`` (pixels ``(x0, y0, x1, y1)``) with each edge moved by at most ``snap_px`` onto a wall of
+    ``grid`` (occupancy codes).
+
+    For the left edge at pixel boundary ``k`` the score is the share of the box's rows (its corners left
+    out) whose cell ``k - 1`` is OCCUPIED and cell ``k`` FREE; the best boundary within ``snap_px`` wins
+    when its score reaches ``min_share`` (the nearest among equals), else the edge stays. The other edges
+    likewise. A box that would get thinner than ``min_side`` stays as it was.
+    """
+    g = np.asarray(grid)
+    h, w = g.shape
+    orig = np.asarray(box, dtype=np.float64)
+    b = orig.copy()
+    occ, free = g == OCCUPIED, g == FREE
+    m = int(snap_px)
+
+    def best(edge, lo, hi, axis, outward):
+        lim = w if axis == 0 else h
+        lo, hi = max(lo, 0), min(hi, h if axis == 0 else w)
+        if hi - lo < 2:
+            return None
+        o, f = (occ[lo:hi, :], free[lo:hi, :]) if axis == 0 else (occ[:, lo:hi].T, free[:, lo:hi].T)
+        top, score = None, min_share
+        for k in range(int(round(edge)) - m, int(round(edge)) + m + 1):
+            wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
+            if not (0 <= wall < lim and 0 <= inner < lim):
+                continue
+            sc = np.count_nonzero(o[:, wall] & f[:, inner]) / (hi - lo)
+            if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
+                top, score = k, sc
+        return top
+
+    for _ in range(2):  # a second pass sees the other edges where the first put them
+        for idx, axis, outward in ((0, 0, -1), (2, 0, 1), (1, 1, -1), (3, 1, 1)):
+            if axis == 0:  # a vertical edge: along the box's rows, its corners left out
+                lo, hi = int(np.ceil(b[1] - 0.5)) + 1, int(np.ceil(b[3] - 0.5)) - 1
+            else:
+                lo, hi = int(np.ceil(b[0] - 0.5)) + 1, int(np.ceil(b[2] - 0.5)) - 1
+            k = best(orig[idx], lo, hi, axis, outward)  # within snap_px of where the edge was
+            if k is not None:
+                b[idx] = k
+    if b[2] - b[0] < min_side or b[3] - b[1] < min_side:
+        return np.asarray(box, dtype=np.float64)
+    return b
+
+
+def snap_room_boxes(boxes: np.ndarray, measured: np.ndarray, **kw) -> np.ndarray:
+    """Normalised crop boxes ``[K, 4]`` snapped onto the walls of the measured crop (:func:`snap_box`)."""
+    s = measured.shape[0]
+    px = np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s
+    return (np.array([snap_box(b, measured, **kw) for b in px]).reshape(-1, 4) / s).astype(np.float32)
