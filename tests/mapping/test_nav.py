@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
+from boxmap.geometry.pixel_boxes import box_center
 from boxmap.mapping import ROBOT, build_nav
 from boxmap.mapping.predictors import OraclePredictor
-from boxmap.mapping.topo import TopoGraph, box_center
+from boxmap.mapping.topo import TopoGraph
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
 

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
+from boxmap.geometry.pixel_boxes import iou_np
 from boxmap.mapping.predictors import OraclePredictor
-from boxmap.mapping.topo import TopoGraph, crop_to_world, world_to_crop
+from boxmap.mapping.topo import TopoGraph
 from boxmap.model.postprocess import CropPrediction
 from boxmap.world.generate import generate
-from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN, crop_to_world, world_to_crop
 from boxmap.world.raster import rasterize
 
 
@@ -196,9 +197,9 @@ def test_consolidated_graph_takes_the_rooms_the_map_shows_whole():
     t = TopoGraph(grid.shape)
     # what a network might leave: one box over two rooms, one room a few pixels off, a box in unseen space
     a, b = rb[0], rb[1]
-    t._add_room(np.r_[np.minimum(a[:2], b[:2]), np.maximum(a[2:], b[2:])])
-    t._add_room(rb[2] + np.array([2.0, -2.0, 2.0, -2.0]))
-    t._add_room(np.array([w + 10.0, 10.0, w + 30.0, 30.0]))
+    t.add_room(np.r_[np.minimum(a[:2], b[:2]), np.maximum(a[2:], b[2:])])
+    t.add_room(rb[2] + np.array([2.0, -2.0, 2.0, -2.0]))
+    t.add_room(np.array([w + 10.0, 10.0, w + 30.0, 30.0]))
     before = {k: r.box.copy() for k, r in t.rooms.items()}
     g = t.consolidated(grid)
     assert {k: r.box.tolist() for k, r in t.rooms.items()} == {k: v.tolist() for k, v in before.items()}
@@ -215,6 +216,4 @@ def test_consolidated_graph_takes_the_rooms_the_map_shows_whole():
 
 
 def iou_of(box, boxes):
-    from boxmap.mapping.topo import iou_np
-
     return iou_np(np.asarray(box, float), np.asarray(boxes, float))[0]

@@ -55,6 +55,11 @@ Rendering (:meth:`TopoGraph.render`)
 Memory (:meth:`TopoGraph.to_bytes`)
     ``b"BXG1"``, counts (3 x uint16), rooms ``M x (4 float32)``, doors ``D x (4 float32 + 2 uint16 +
     1 uint8)``, same-room edges ``E x 2 uint16``: 10 + 16 M + 21 D + 4 E bytes, ``O(M^2)`` at worst (edges).
+
+Modules
+    This module holds the graph (its settings, nodes, structure, rendering and bytes) and runs the update;
+    :mod:`boxmap.mapping.topo_update` holds steps 1-4, :mod:`boxmap.mapping.topo_checks` the checks of
+    boxes and doors against the map, :mod:`boxmap.mapping.consolidate` the check against a whole map.
 """
 
 from __future__ import annotations
@@ -67,7 +72,7 @@ import networkx as nx
 import numpy as np
 
 from boxmap.geometry.conventions import GAMMA_PX
-from boxmap.geometry.pixel_boxes import (  # noqa: F401 - part of the graph's API
+from boxmap.geometry.pixel_boxes import (  # noqa: F401 - re-exported for old callers: import from pixel_boxes
     box_area_np,
     box_cells,
     box_center,
@@ -76,35 +81,33 @@ from boxmap.geometry.pixel_boxes import (  # noqa: F401 - part of the graph's AP
     point_box_distance,
     point_in_box,
 )
-from boxmap.mapping.openings import boxes_joined_by_door, door_openings, points_across_door
+from boxmap.mapping import consolidate, topo_checks
 from boxmap.mapping.snapping import snap_box
-from boxmap.mapping.whole_rooms import closed_rooms, trim_out
-from boxmap.world.grid import CROP_SIZE, FREE, OCCUPIED, UNKNOWN, crop_to_world, world_to_crop  # noqa: F401
+from boxmap.mapping.topo_nodes import DoorBox, RoomBox
+from boxmap.mapping.topo_update import (
+    drop_duplicates,
+    forget_doors,
+    forget_rooms,
+    match_stored_rooms,
+    place_doors,
+    place_rooms,
+    predicted_doors,
+    predicted_rooms,
+    room_ids,
+)
+from boxmap.world.grid import (  # noqa: F401 - crop_to_world, world_to_crop re-exported for old callers
+    CROP_SIZE,
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    crop_to_world,
+    world_to_crop,
+)
 from boxmap.world.raster import tsdf_from_occupancy
 
+__all__ = ["DoorBox", "RoomBox", "TopoGraph"]
+
 MAGIC = b"BXG1"
-
-
-# --------------------------------------------------------------------------------------------------------
-# graph
-# --------------------------------------------------------------------------------------------------------
-@dataclass
-class RoomBox:
-    box: np.ndarray
-    score: float = 1.0
-    updated: int = 0
-    """Index of the update that last predicted it."""
-    exact: bool = False
-    """Measured whole (:func:`boxmap.mapping.refine.closed_rooms`): kept until the map contradicts it."""
-
-
-@dataclass
-class DoorBox:
-    box: np.ndarray
-    rooms: tuple[int, int]
-    score: float = 1.0
-    open: bool = True
-    updated: int = 0
 
 
 @dataclass
@@ -117,8 +120,7 @@ class TopoGraph:
     snap_px: int = 4
     snap_min_share: float = 0.5
     split_share: float = 0.0
-    """Cut boxes along observed walls crossing them (e.g. 0.6); 0 disables it (the default: with the
-    current network the cut parts rarely get doors, which costs more steps than the map gains)."""
+    """Cut boxes along observed walls crossing them (e.g. 0.6); 0 (the default) disables it."""
     door_iou_match: float = 0.3
     forget_visible: float = 0.9
     same_room_overlap_px: float = 0.5
@@ -135,7 +137,8 @@ class TopoGraph:
     _next_door: int = 0
 
     # --- construction ----------------------------------------------------------------------------------
-    def _add_room(self, box, score=1.0, exact=False) -> int:
+    def add_room(self, box, score=1.0, exact=False) -> int:
+        """Store a room box (world pixels) under a new id, which it returns."""
         k = self._next_room
         self._next_room += 1
         self.rooms[k] = RoomBox(
@@ -143,7 +146,10 @@ class TopoGraph:
         )
         return k
 
-    def _add_door(self, box, rooms, score=1.0) -> int:
+    _add_room = add_room  # old name, used by tests/explore
+
+    def add_door(self, box, rooms, score=1.0) -> int:
+        """Store a door box between room ids ``rooms`` under a new id, which it returns."""
         k = self._next_door
         self._next_door += 1
         a, b = int(rooms[0]), int(rooms[1])
@@ -155,19 +161,15 @@ class TopoGraph:
     def from_boxes(cls, shape, room_boxes, door_boxes=(), door_rooms=(), check_map=None, **kw) -> TopoGraph:
         """A graph holding exactly these world pixel boxes (doors index into ``room_boxes``)."""
         g = cls(shape=tuple(shape), **kw)
-        ids = [g._add_room(b) for b in np.asarray(room_boxes, dtype=np.float64).reshape(-1, 4)]
+        ids = [g.add_room(b) for b in np.asarray(room_boxes, dtype=np.float64).reshape(-1, 4)]
         for b, (i, j) in zip(np.asarray(door_boxes, dtype=np.float64).reshape(-1, 4),
                              np.asarray(door_rooms, dtype=np.int64).reshape(-1, 2), strict=True):
             if i != j:
-                g._add_door(b, (ids[i], ids[j]))
+                g.add_door(b, (ids[i], ids[j]))
         if check_map is not None:
             g.check_doors(check_map)
         g.link_same_room(check_map)
         return g
-
-    def _clip(self, b: np.ndarray) -> np.ndarray:
-        h, w = self.shape
-        return np.array([np.clip(b[0], 0, w), np.clip(b[1], 0, h), np.clip(b[2], 0, w), np.clip(b[3], 0, h)])
 
     def crop_window(self, pose_rc) -> np.ndarray:
         s = self.crop_size
@@ -176,305 +178,58 @@ class TopoGraph:
 
     # --- update ----------------------------------------------------------------------------------------
     def update(self, pred, pose_rc, check_map: np.ndarray | None = None) -> dict:
-        """Merge a :class:`~boxmap.model.postprocess.CropPrediction` made at robot cell ``pose_rc`` into the graph.
+        """Merge a :class:`~boxmap.model.postprocess.CropPrediction` made at robot cell ``pose_rc`` into the
+        graph (steps 1-6 of the module docstring, :mod:`boxmap.mapping.topo_update`).
 
         Returns ``{"room_ids": [...], "door_ids": [...]}``: the node id each predicted room (its first part
-        when a wall split it) and door ended
-        up as (``-1`` where dropped), for pictures and tests.
+        when a wall split it) and door ended up as (``-1`` where dropped), for pictures and tests.
         """
         self.n_updates += 1
-        s = self.crop_size
         win = self.crop_window(pose_rc)
-        rb = crop_to_world(pred.room_boxes, pose_rc, s)
-        rs = np.asarray(getattr(pred, "room_scores", np.ones(len(rb))), dtype=np.float64).reshape(-1)
-        if len(rs) != len(rb):
-            rs = np.ones(len(rb))
-        ex = getattr(pred, "room_exact", None)
-        ex = np.zeros(len(rb), bool) if ex is None or len(ex) != len(rb) else np.asarray(ex, bool)
-        rb = np.array([self._clip(b) for b in rb]).reshape(-1, 4)
-        if check_map is not None and self.snap_px > 0:
-            rb = np.array([self.snap_box(b, check_map) for b in rb]).reshape(-1, 4)
-        if check_map is not None and 0 < self.split_share <= 1 and len(rb):
-            parts, owner = [], []
-            for i, b in enumerate(rb):
-                for q in self.split_box(b, check_map):
-                    parts.append(self.snap_box(q, check_map) if self.snap_px > 0 else q)
-                    owner.append(i)
-            owner = np.array(owner, dtype=np.int64)
-            # a door of a split box goes with the part nearest to it
-            split_of = {i: np.flatnonzero(owner == i) for i in range(len(rb))}
-            rb, rs, ex = np.array(parts).reshape(-1, 4), rs[owner], ex[owner]
-        else:
-            split_of = {i: np.array([i]) for i in range(len(rb))}
-        # rooms measured whole (boxmap.mapping.refine) stay: other boxes are trimmed out of them
-        exact = [r.box for r in self.rooms.values() if r.exact]
-        inside_exact = np.zeros(len(rb), bool)
-        for i in range(len(rb) if exact else 0):
-            if not ex[i]:
-                t = trim_out(rb[i], np.array(exact), self.min_side_px)
-                if t is None:
-                    inside_exact[i] = True
-                else:
-                    rb[i] = t
-        ok = ((rb[:, 2] - rb[:, 0]) >= self.min_side_px) & ((rb[:, 3] - rb[:, 1]) >= self.min_side_px)
-        ok &= ~inside_exact
-        if check_map is not None:
-            ok &= np.array([not self.contradicted(b, check_map) for b in rb], dtype=bool).reshape(-1)
-        # 1. duplicates within the prediction: higher score wins (alias maps a dropped box to its keeper)
-        order = np.argsort(-rs, kind="stable")
-        alias = np.full(len(rb), -1, dtype=np.int64)
-        kept: list[int] = []
-        for i in order:
-            if not ok[i]:
-                continue
-            if kept:
-                iou = iou_np(rb[i], rb[kept])[0]
-                iomin = intersection_np(rb[i], rb[kept])[0] / np.maximum(
-                    np.minimum(box_area_np(rb[i])[0], box_area_np(rb[kept])), 1e-9)
-                j = int(np.argmax(np.maximum(iou, iomin)))
-                if iou[j] >= self.iou_match or iomin[j] >= self.nms_iomin:
-                    alias[i] = kept[j]
-                    continue
-            alias[i] = i
-            kept.append(int(i))
-        # 2. match kept new boxes to stored ones
-        old_ids = list(self.rooms)
-        old = np.array([self.rooms[k].box for k in old_ids]).reshape(-1, 4)
-        new_id = {}
-        taken: set[int] = set()
-        if kept and old_ids:
-            # compare with the part of each stored box the crop can show
-            seen = np.concatenate([np.maximum(old[:, :2], win[:2]), np.minimum(old[:, 2:], win[2:])], axis=1)
-            iou = iou_np(rb[kept], seen)
-            pairs = sorted(((iou[a, b], a, b) for a in range(len(kept)) for b in range(len(old_ids))
-                            if iou[a, b] >= self.iou_match), reverse=True)
-            used_new: set[int] = set()
-            for _, a, b in pairs:
-                if a in used_new or b in taken:
-                    continue
-                used_new.add(a)
-                taken.add(b)
-                new_id[kept[a]] = old_ids[b]
-        touched: set[int] = set()
-        for i in kept:
-            box = rb[i].copy()
-            if i in new_id:
-                k = new_id[i]
-                ob = self.rooms[k].box
-                # the crop border clipped the new box: keep the old extent beyond it
-                if box[0] <= win[0] + 1 and ob[0] < box[0]:
-                    box[0] = ob[0]
-                if box[1] <= win[1] + 1 and ob[1] < box[1]:
-                    box[1] = ob[1]
-                if box[2] >= win[2] - 1 and ob[2] > box[2]:
-                    box[2] = ob[2]
-                if box[3] >= win[3] - 1 and ob[3] > box[3]:
-                    box[3] = ob[3]
-                if self.rooms[k].exact and not ex[i]:
-                    box = ob  # measured whole before: the network does not move it
-                self.rooms[k] = RoomBox(box, float(rs[i]), self.n_updates, bool(ex[i] or self.rooms[k].exact))
-            else:
-                k = self._add_room(box, rs[i], ex[i])
-                new_id[i] = k
-            touched.add(k)
+        # 1. the prediction's rooms in the world frame; duplicates within it (higher score wins)
+        new = predicted_rooms(self, pred, pose_rc, check_map)
+        alias, kept = drop_duplicates(new.boxes, new.scores, new.ok, self.iou_match, self.nms_iomin)
+        # 2. kept new boxes replace the stored ones they match
+        old_ids, new_id = match_stored_rooms(self, new.boxes, kept, win)
+        touched = place_rooms(self, new, kept, new_id, win)
         # 3. unmatched stored boxes: forget what the crop saw or what a new box overrides
-        new_boxes = np.array([self.rooms[k].box for k in touched]).reshape(-1, 4)
-        for k in old_ids:
-            if k in touched:
-                continue
-            b = self.rooms[k].box
-            area = max(float(box_area_np(b)[0]), 1e-9)
-            vis = float(intersection_np(b, win)[0, 0]) / area
-            drop = vis >= self.forget_visible
-            if self.rooms[k].exact:
-                drop = False  # measured whole: only the map can take it back (contradicted, below)
-            elif not drop and len(new_boxes):
-                inter = intersection_np(b, new_boxes)[0]
-                seen_area = float(intersection_np(b, win)[0, 0])
-                smaller = np.minimum(seen_area, box_area_np(new_boxes))
-                drop = bool(((inter >= 0.5 * smaller) & (smaller > 0)).any())
-            if drop:
-                del self.rooms[k]
-        if check_map is not None:  # the map grows: stored boxes it now contradicts go
-            for k in [k for k, r in self.rooms.items() if self.contradicted(r.box, check_map)]:
-                del self.rooms[k]
-        part_ids = [int(new_id[alias[i]]) if alias[i] >= 0 and alias[i] in new_id and new_id[alias[i]] in
-                    self.rooms else -1 for i in range(len(rb))]
-        room_ids = [part_ids[int(v[0])] if len(v) else -1 for _, v in sorted(split_of.items())]
+        forget_rooms(self, old_ids, touched, win, check_map)
+        part_ids, rooms = room_ids(self, new, alias, new_id)
         # 4. doors
-        db = crop_to_world(pred.door_boxes, pose_rc, s)
-        dr = np.asarray(pred.door_rooms, dtype=np.int64).reshape(-1, 2)
-        dr = np.array([[self._part_near(split_of.get(int(x), np.array([-1])), rb, db[n]) for x in dr[n]]
-                       for n in range(len(dr))], dtype=np.int64).reshape(-1, 2)
-        ds = np.asarray(getattr(pred, "door_scores", np.ones(len(db))), dtype=np.float64).reshape(-1)
-        if len(ds) != len(db):
-            ds = np.ones(len(db))
-        old_door_ids = list(self.doors)
-        odb = np.array([self.doors[k].box for k in old_door_ids]).reshape(-1, 4)
-        touched_d: set[int] = set()
-        door_ids = []
-        for n in np.argsort(-ds, kind="stable"):
-            a, b = (part_ids[int(x)] if 0 <= int(x) < len(part_ids) else -1 for x in dr[n])
-            box = self._clip(db[n])
-            if a < 0 or b < 0 or a == b or a not in self.rooms or b not in self.rooms:
-                door_ids.append((int(n), -1))
-                continue
-            k = self._match_door(box, odb, old_door_ids, touched_d)
-            if k is None:
-                # a second prediction of a door already placed in this update
-                k2 = self._match_door(box, np.array([self.doors[t].box for t in touched_d]).reshape(-1, 4),
-                                      list(touched_d), set())
-                if k2 is not None:
-                    door_ids.append((int(n), k2))
-                    continue
-                k = self._add_door(box, (a, b), ds[n])
-            else:
-                self.doors[k] = DoorBox(box, (min(a, b), max(a, b)), float(ds[n]), True, self.n_updates)
-            touched_d.add(k)
-            door_ids.append((int(n), k))
-        for k in old_door_ids:
-            if k in touched_d:
-                continue
-            d = self.doors[k]
-            area = max(float(box_area_np(d.box)[0]), 1e-9)
-            vis = float(intersection_np(d.box, win)[0, 0]) / area
-            if vis >= self.forget_visible or d.rooms[0] not in self.rooms or d.rooms[1] not in self.rooms:
-                del self.doors[k]
-        for k in list(self.doors):  # rooms dropped in step 3
-            a, b = self.doors[k].rooms
-            if a not in self.rooms or b not in self.rooms:
-                del self.doors[k]
+        db, dr, ds = predicted_doors(self, pred, pose_rc, new)
+        old_door_ids, touched_d, door_ids = place_doors(self, db, dr, ds, part_ids)
+        forget_doors(self, old_door_ids, touched_d, win)
         # 5. multi-box rooms, 6. door check
         self.link_same_room(check_map)
         if check_map is not None:
             self.check_doors(check_map)
-        door_ids = [k for _, k in sorted(door_ids)]
-        return {"room_ids": room_ids, "door_ids": door_ids}
-
-    @staticmethod
-    def _part_near(parts, boxes, door) -> int:
-        if len(parts) == 0 or parts[0] < 0:
-            return -1
-        if len(parts) == 1:
-            return int(parts[0])
-        c = box_center(door)
-        return int(min(parts, key=lambda p: point_box_distance(c, boxes[p])))
+        return {"room_ids": rooms, "door_ids": [k for _, k in sorted(door_ids)]}
 
     def split_box(self, box, check_map: np.ndarray, depth: int = 2) -> list[np.ndarray]:
-        """``box`` cut along observed walls that cross it (step 1), recursively up to ``depth`` cuts.
-
-        A wall is a run of columns (rows) strictly inside the box, at least 2 px from its edges, in each of
-        which at least ``split_share`` of the box's rows (columns) are OCCUPIED; the cut leaves the wall
-        out of both parts.
-        """
-        b = np.asarray(box, dtype=np.float64)
-        if depth <= 0 or not 0 < self.split_share <= 1:
-            return [b]
-        g = np.asarray(check_map)
-        rs, cs = box_cells(b, g.shape)
-        occ = g[rs, cs] == OCCUPIED
-        if occ.size == 0:
-            return [b]
-        best = None
-        for axis in (0, 1):  # 0: a vertical wall (columns), 1: a horizontal wall (rows)
-            share = occ.mean(axis=0) if axis == 0 else occ.mean(axis=1)
-            n = len(share)
-            wall = np.flatnonzero(share >= self.split_share)
-            wall = wall[(wall >= 2) & (wall <= n - 3)]
-            if len(wall) == 0:
-                continue
-            k = int(wall[np.argmax(share[wall])])
-            lo, hi = k, k
-            while lo - 1 >= 2 and share[lo - 1] >= self.split_share:
-                lo -= 1
-            while hi + 1 <= n - 3 and share[hi + 1] >= self.split_share:
-                hi += 1
-            if best is None or share[k] > best[0]:
-                best = (share[k], axis, lo, hi)
-        if best is None:
-            return [b]
-        _, axis, lo, hi = best
-        off = (cs.start if axis == 0 else rs.start)
-        a, c = b.copy(), b.copy()
-        if axis == 0:
-            a[2], c[0] = off + lo, off + hi + 1
-        else:
-            a[3], c[1] = off + lo, off + hi + 1
-        out = []
-        for q in (a, c):
-            if q[2] - q[0] >= self.min_side_px and q[3] - q[1] >= self.min_side_px:
-                out.extend(self.split_box(q, check_map, depth - 1))
-        return out or [b]
+        """``box`` cut along observed walls that cross it (step 1), recursively up to ``depth`` cuts
+        (:func:`boxmap.mapping.topo_checks.split_box` with ``split_share`` and ``min_side_px``)."""
+        return topo_checks.split_box(box, check_map, self.split_share, self.min_side_px, depth)
 
     def snap_box(self, box, check_map: np.ndarray) -> np.ndarray:
         """Move each edge of ``box`` by at most ``snap_px`` onto an observed wall (step 1): the edge goes
         where the cells just outside are OCCUPIED and those just inside FREE along at least
-        ``snap_min_share`` of its side (:func:`boxmap.mapping.refine.snap_box`, shared with crop refinement)."""
+        ``snap_min_share`` of its side (:func:`boxmap.mapping.snapping.snap_box`, shared with crop
+        refinement)."""
         return snap_box(box, check_map, self.snap_px, self.snap_min_share, self.min_side_px)
 
     def contradicted(self, box, check_map: np.ndarray) -> bool:
         """Whether the known cells of ``box`` on ``check_map`` are mostly OCCUPIED (step 1)."""
-        cells = np.asarray(check_map)[box_cells(box, check_map.shape)]
-        if cells.size == 0:
-            return False
-        known = cells != UNKNOWN
-        n = int(known.sum())
-        if n < self.min_known_share * cells.size:
-            return False
-        return float((cells == OCCUPIED).sum()) > self.max_occupied_share * n
-
-    def _match_door(self, box, odb, ids, taken) -> int | None:
-        if not len(ids):
-            return None
-        iou = iou_np(box, odb)[0]
-        c = box_center(box)
-        side = max(box[2] - box[0], box[3] - box[1])
-        dist = np.hypot(*(np.stack([(odb[:, 0] + odb[:, 2]) / 2, (odb[:, 1] + odb[:, 3]) / 2], 1) - c).T)
-        score = np.where((iou >= self.door_iou_match) | (dist <= 0.5 * side), iou + 1.0 / (1.0 + dist), -1.0)
-        for j in np.argsort(-score):
-            if score[j] < 0:
-                return None
-            if ids[j] not in taken:
-                return ids[j]
-        return None
+        return topo_checks.contradicted(box, check_map, self.min_known_share, self.max_occupied_share)
 
     # --- doors -----------------------------------------------------------------------------------------
     def crossing_axis(self, door: DoorBox) -> int:
         """0 when the door's rooms lie left/right of each other (one crosses it along u), 1 for up/down."""
-        a, b = self.rooms[door.rooms[0]].box, self.rooms[door.rooms[1]].box
-        gap_u = max(a[0] - b[2], b[0] - a[2])
-        gap_v = max(a[1] - b[3], b[1] - a[3])
-        if gap_u > -1.0 and gap_u >= gap_v:
-            return 0
-        if gap_v > -1.0:
-            return 1
-        ca, cb = box_center(a), box_center(b)
-        return 0 if abs(ca[0] - cb[0]) >= abs(ca[1] - cb[1]) else 1
+        return topo_checks.crossing_axis(self.rooms[door.rooms[0]].box, self.rooms[door.rooms[1]].box)
 
     def door_passable(self, door: DoorBox, check_map: np.ndarray) -> bool:
         """The door check of the module docstring on ``check_map`` (uint8 occupancy codes)."""
         axis = self.crossing_axis(door)
-        b = np.asarray(door.box, dtype=np.float64).copy()
-        e = self.door_check_ext_px
-        if axis == 0:
-            b[0] -= e
-            b[2] += e
-        else:
-            b[1] -= e
-            b[3] += e
-        rs, cs = box_cells(b, check_map.shape)
-        region = np.asarray(check_map)[rs, cs]
-        if region.size == 0 or min(region.shape) < 1:
-            return True
-        passable = (region != OCCUPIED).astype(np.uint8)
-        if axis == 1:
-            passable = passable.T  # cross along columns from now on
-        if passable.shape[1] < 2:
-            return bool(passable.any())
-        n, lab = cv2.connectedComponents(passable, connectivity=4)
-        left = set(np.unique(lab[:, 0][passable[:, 0] > 0]).tolist())
-        right = set(np.unique(lab[:, -1][passable[:, -1] > 0]).tolist())
-        return bool(left & right)
+        return topo_checks.door_passable(door.box, axis, check_map, self.door_check_ext_px)
 
     def check_doors(self, check_map: np.ndarray) -> None:
         for d in self.doors.values():
@@ -543,76 +298,10 @@ class TopoGraph:
     # --- the whole map ---------------------------------------------------------------------------------
     def consolidated(self, grid: np.ndarray, match_iou: float = 0.8, min_seen_free: float = 0.05,
                      max_boxes: int = 16, coverage: float = 0.97) -> TopoGraph:
-        """A copy of the graph checked once against a whole accumulated map ``grid`` (the episode's end).
-
-        Per crop, :mod:`boxmap.mapping.refine` can only make a room exact when the crop shows it whole; here every
-        room the map shows whole (:func:`boxmap.mapping.refine.closed_rooms` on the whole map, doors shut at their
-        measured openings; ``max_boxes`` and ``coverage`` as there) becomes exact: a stored box that
-        matches one (IoU >= ``match_iou``) takes its box and keeps its id and doors, the others are added;
-        non-exact boxes are then trimmed out of the exact ones (:func:`boxmap.mapping.refine.trim_out`) or dropped
-        when mostly inside one or when less than ``min_seen_free`` of what is left was seen free (the rule
-        of the labels); every measured opening between two rooms of the graph becomes a door
-        (:func:`boxmap.mapping.refine.door_openings`, paired by :func:`boxmap.mapping.refine._door_pair`) unless one joins
-        them there already; then the same-room edges and the door check are decided again. Boxes in
-        unmeasured space stay what the network said. Up to 16 boxes covering 97% of a room are accepted
-        here (a crop takes 3, exactly): a slanted wall of a real plan is a staircase (HouseExpo, 8 plans
-        x 3: SSIM 0.766 with 3 exact boxes, 0.925 with 8 at 95%, 0.935 with 16 at 97%).
-        """
-        import copy
-
-
-        grid = np.asarray(grid)
-        if grid.shape != tuple(self.shape):
-            raise ValueError(f"map shape {grid.shape} is not the graph's {tuple(self.shape)}")
-        g = copy.deepcopy(self)
-        dboxes, axes, walls = door_openings(grid)
-        closed = closed_rooms(grid, walls, max_boxes=max_boxes, coverage=coverage)
-        exact_ids = []
-        for c in closed:
-            ids = [k for k in g.rooms if k not in exact_ids]
-            if ids:
-                iou = iou_np(c, np.array([g.rooms[k].box for k in ids]))[0]
-                j = int(np.argmax(iou))
-                if iou[j] >= match_iou:
-                    r = g.rooms[ids[j]]
-                    g.rooms[ids[j]] = RoomBox(c.copy(), r.score, r.updated, True)
-                    exact_ids.append(ids[j])
-                    continue
-            exact_ids.append(g._add_room(c, 1.0, True))
-        exact = np.array([g.rooms[k].box for k in exact_ids]).reshape(-1, 4)
-        for k in [k for k in g.rooms if k not in exact_ids]:
-            r = g.rooms[k]
-            if r.exact:
-                # measured whole in a crop but not on the whole map (the map since grew past it): the
-                # whole map's rooms win where they overlap
-                inter = intersection_np(r.box, exact)[0] if len(exact) else np.zeros(0)
-                if not len(inter) or inter.max() <= 0:
-                    continue
-            t = trim_out(r.box, exact, self.min_side_px) if len(exact) else r.box
-            cells = grid[box_cells(t, grid.shape)] if t is not None else np.zeros(0)
-            if t is None or cells.size == 0 or (cells == FREE).mean() < min_seen_free:
-                del g.rooms[k]  # mostly a room seen whole, or nothing of it seen (the labels' rule)
-            else:
-                r.box = np.asarray(t, dtype=np.float64)
-        for k in [k for k, d in g.doors.items() if d.rooms[0] not in g.rooms or d.rooms[1] not in g.rooms]:
-            del g.doors[k]
-        ids = sorted(g.rooms)
-        boxes = np.array([g.rooms[k].box for k in ids]).reshape(-1, 4)
-        for box, axis in zip(dboxes, axes, strict=True):
-            i, j = boxes_joined_by_door(boxes, *points_across_door(box, int(axis)))
-            if i < 0:
-                continue
-            pair = (min(ids[i], ids[j]), max(ids[i], ids[j]))
-            near = [d for d in g.doors.values() if d.rooms == pair and
-                    np.abs(box_center(d.box) - box_center(box)).max() <= max(box[2] - box[0], 3.0)]
-            if near:
-                for d in near:
-                    d.box = np.asarray(box, dtype=np.float64).copy()
-            else:
-                g._add_door(box, pair)
-        g.link_same_room(grid)
-        g.check_doors(grid)
-        return g
+        """A copy of the graph checked once against a whole accumulated map ``grid`` (the episode's end):
+        rooms the map shows whole become exact, measured openings doors
+        (:func:`boxmap.mapping.consolidate.consolidated` says how)."""
+        return consolidate.consolidated(self, grid, match_iou, min_seen_free, max_boxes, coverage)
 
     # --- rendering -------------------------------------------------------------------------------------
     def free_mask(self, shape=None, open_doors_only: bool = True) -> np.ndarray:
