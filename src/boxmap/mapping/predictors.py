@@ -1,12 +1,12 @@
 """Crop predictors for the graph strategies: the trained network, a ground-truth "oracle" stand-in, or none.
 
-Both answer ``predict(inputs [2, S, S], pose_rc) -> CropPrediction`` (boxes normalised over the crop,
+All three answer ``predict(inputs [2, S, S], pose_rc) -> CropPrediction`` (boxes normalised over the crop,
 ``door_rooms`` indexing ``room_boxes``), so a strategy does not care which it holds.
 
 :class:`OraclePredictor` returns the ground-truth boxes of the crop exactly as the training targets are cut
-(:func:`boxmap.world.grid.crop_boxes`, as :class:`boxmap.data.crops.CropMaker` does: boxes with at least ``min_visible`` of their area inside the crop,
-clipped to it), whatever the inputs: a test double for the graph code, and the upper bound of BoxMap with a
-perfect network (strategies ``greedy_gt`` / ``rh_gt``).
+(:func:`boxmap.world.grid.crop_boxes`, as :class:`boxmap.data.crops.CropMaker` does: boxes with at least
+``min_visible`` of their area inside the crop, clipped to it), whatever the inputs: a test double for the
+graph code, and the upper bound of BoxMap with a perfect network (strategies ``greedy_gt`` / ``rh_gt``).
 """
 
 from __future__ import annotations
@@ -79,5 +79,6 @@ class ModelPredictor:
 
 
 def load_predictor(path=None, threshold: float = 0.5, device: str = "cpu") -> Predictor:
-    """:class:`boxmap.model.weights.Predictor` from a weights file or checkpoint (default: the shipped model)."""
+    """:class:`boxmap.model.weights.Predictor` from a weights file or checkpoint (default: the shipped
+    model)."""
     return Predictor.load(path, threshold=threshold, device=device)
