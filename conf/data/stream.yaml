@@ -10,8 +10,7 @@ seed: ${seed}
 explore:
   max_updates: 30
 # which boxes are labels (boxmap.data.crops.CropMaker): a room is one when >= 5% of its pixels in the crop
-# are measured (25% of a door's); an unseen room cannot be predicted from the input (a quarter of the
-# labels before, DESIGN departure in README)
+# are measured (25% of a door's): an unseen room cannot be predicted from the input
 labels:
   min_observed: 0.05
   min_observed_door: 0.25

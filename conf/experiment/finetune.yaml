@@ -2,9 +2,6 @@
 # fine-tuning on the model's own predictions (paper §IV-D): channel 0 of every input is the rendering of
 # the model's previous graph, rolled out along frontier episodes with the weights being trained
 # (refreshed every callbacks.rollout_weights.every_n_steps steps; boxmap.data.selfpred)
-defaults:
-  - override /model: small
-  - override /loss: matched
 run_name: finetune-${model.name}
 model:
   pretrained: shipped          # or a weights file / checkpoint: model.pretrained=PATH
@@ -14,9 +11,7 @@ model:
     warmup_steps: 20
 trainer:
   max_steps: 1000
-  val_check_interval: 250
 data:
-  num_workers: 1
   selfpred:
     weights_path: ${paths.run_dir}/rollout_weights.pt
     fallback_weights: ${model.pretrained}

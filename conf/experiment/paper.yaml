@@ -10,8 +10,3 @@ trainer:
 data:
   batch_size: 32
   n_rooms: [5, 5]
-  train:
-    n_plans: 400
-  test:
-    n_plans: 41
-    length: 123

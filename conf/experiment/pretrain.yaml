@@ -1,12 +1,3 @@
 # @package _global_
-# pre-training on occupancy crops (paper §IV-D), small model, a CPU-sized run
-defaults:
-  - override /model: small
-  - override /loss: matched
+# pre-training on occupancy crops (paper §IV-D): the defaults (small model, matched loss, a CPU-sized run)
 run_name: pretrain-${model.name}-${loss.mode}
-trainer:
-  max_steps: 3000
-  val_check_interval: 250
-data:
-  batch_size: 16
-  num_workers: 1

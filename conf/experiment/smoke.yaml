@@ -1,8 +1,5 @@
 # @package _global_
 # end to end on 2 CPU cores in well under 3 minutes: a checkpoint and TensorBoard events
-defaults:
-  - override /model: small
-  - override /loss: matched
 run_name: smoke
 trainer:
   max_steps: 30

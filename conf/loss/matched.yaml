@@ -1,4 +1,5 @@
-# DETR-style Hungarian-matched box loss on room and door boxes (the default: it learns; DESIGN.md)
+# DETR-style Hungarian-matched box loss on room and door boxes (the default: it learns; docs/design.md).
+# The loss weights of every objective live here: paper.yaml and hybrid.yaml hold only their differences.
 _target_: boxmap.objectives.losses.BoxMapCriterion
 mode: matched
 gamma_px: ${model.gamma_px}

@@ -1,21 +1,6 @@
 # the paper's label-free objective: L_TSDF (L2 + wall + diamond door) + L_IoU + L_Gate
-_target_: boxmap.objectives.losses.BoxMapCriterion
+# (weights and the rest from matched.yaml)
+defaults:
+  - matched
+  - _self_
 mode: paper
-gamma_px: ${model.gamma_px}
-weights:
-  l2: 1.0
-  wall: 1.0
-  door: 1.0
-  iou: 1.0
-  gate: 1.0
-  match_l1: 5.0
-  match_giou: 2.0
-  match_ce: 1.0
-  match_door_l1: 5.0
-  match_door_giou: 2.0
-  match_door_ce: 1.0
-  match_aux: 1.0          # DETR auxiliary losses of the earlier decoder layers (room terms, weighted as above)
-# compute the inactive terms too, without gradient, to log them (costs a little time)
-log_all: true
-# door pairs are ~90% negatives: weight them down (DETR's eos_coef idea)
-door_neg_weight: 0.1

@@ -1,4 +1,5 @@
-# the paper's sizes: backbone 32/64/128/256, 4 + 4 transformer layers, M = 6 queries (~8.6 M parameters)
+# the paper's sizes: backbone 32/64/128/256, 4 + 4 transformer layers, M = 6 queries (~7.9 M parameters);
+# only what differs from small.yaml
 defaults:
   - small
   - _self_
@@ -13,5 +14,4 @@ net:
   num_queries: 6
   decoder: paper
   query_init: random
-  aux_outputs: true         # DETR auxiliary decoding losses on decoder layers 1-3 (loss match_aux)
   door_max_offset: 0.0

@@ -1,4 +1,4 @@
-# ~1 M parameters: fast on CPU (DESIGN.md prototype sizes)
+# ~1 M parameters: fast on CPU (the prototype sizes of docs/design.md)
 _target_: boxmap.training.BoxMapLitModule
 name: small
 gamma_px: 4.0
@@ -15,12 +15,12 @@ net:
   num_decoder_layers: 2
   dim_feedforward: 256
   dropout: 0.0
-  num_queries: 10           # crops hold up to 10 room boxes (8 capped recall; 12 learned slower)
+  num_queries: 10           # crops hold up to 10 room boxes
   decoder: detr
   query_init: spread
   aux_outputs: true         # DETR auxiliary decoding losses on the earlier decoder layer(s) (loss match_aux)
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
-  door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors (was 0.02-0.15: predicted doors 1.5-2x too large)
+  door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true

@@ -1,4 +1,4 @@
-"""Where the Hydra configs live (``conf/`` at the repository root) and composing them outside ``@hydra.main``."""
+"""Where the Hydra configs live (``conf/`` at the repository root); composing them outside ``@hydra.main``."""
 
 from __future__ import annotations
 
@@ -15,3 +15,12 @@ def compose(config_name: str = "config", overrides: list[str] | None = None):
 
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         return hydra_compose(config_name, overrides=list(overrides or []))
+
+
+def net_kwargs(model: str = "small") -> dict:
+    """The :class:`boxmap.model.BoxMapNet` keyword arguments of ``conf/model/<model>.yaml`` (its sizes: the
+    one place they are written), resolved, without ``_target_``."""
+    from omegaconf import OmegaConf  # deferred: Hydra is only needed by config users
+
+    net = OmegaConf.to_container(compose("config", overrides=[f"model={model}"]).model.net, resolve=True)
+    return {k: v for k, v in net.items() if k != "_target_"}

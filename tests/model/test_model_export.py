@@ -2,12 +2,13 @@
 
 import torch
 
-from boxmap.model import build_boxmap_net
+from boxmap.configs import net_kwargs
+from boxmap.model import BoxMapNet
 
 
 def test_export_small_matches_eager():
     torch.manual_seed(0)
-    net = build_boxmap_net("small").eval()
+    net = BoxMapNet(**net_kwargs("small")).eval()
     batch = torch.export.Dim("batch", min=1, max=256)
     ep = torch.export.export(net, (torch.randn(2, 2, 128, 128),), dynamic_shapes={"x": {0: batch}})
     exported = ep.module()

@@ -1,10 +1,11 @@
-"""BoxMapNet forward: shapes, box validity, door symmetry and masking, decoders, presets."""
+"""BoxMapNet forward: shapes, box validity, door symmetry and masking, decoders, the configured sizes."""
 
 import pytest
 import torch
 
+from boxmap.configs import net_kwargs
 from boxmap.geometry.boxes import room_adjacency
-from boxmap.model import PRESETS, BoxMapNet, build_boxmap_net, count_parameters, reference_boxes
+from boxmap.model import BoxMapNet, count_parameters, reference_boxes
 
 TINY = dict(
     backbone_channels=(8, 8, 16, 16),
@@ -83,16 +84,18 @@ def test_spread_query_init_starts_on_a_grid():
         reference_boxes(4, "bogus")
 
 
-def test_presets():
-    assert set(PRESETS) >= {"paper", "small"}
-    small = build_boxmap_net("small")
-    assert small.num_queries == 8 and 0.8e6 < count_parameters(small) < 1.3e6
-    paper = build_boxmap_net("paper")
+def test_model_sizes_of_the_configs():
+    """conf/model/small.yaml and paper.yaml (which holds only its differences from small) build the nets."""
+    small_kw, paper_kw = net_kwargs("small"), net_kwargs("paper")
+    small = BoxMapNet(**small_kw)
+    assert small.num_queries == 10 and 0.8e6 < count_parameters(small) < 1.3e6
+    assert small.transformer.decoder_kind == "detr"
+    paper = BoxMapNet(**paper_kw)
     assert paper.num_queries == 6 and 7e6 < count_parameters(paper) < 10e6
     assert paper.transformer.decoder_kind == "paper"
-    assert build_boxmap_net("small", num_queries=3).num_queries == 3
-    with pytest.raises(ValueError):
-        build_boxmap_net("huge")
+    # what paper does not restate comes from small
+    for key in ("door_size_range", "nhead", "aux_outputs"):
+        assert paper_kw[key] == small_kw[key], key
 
 
 def test_aux_outputs_only_in_training_and_the_last_layer_is_the_output():

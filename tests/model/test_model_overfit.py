@@ -1,18 +1,12 @@
 """A tiny BoxMapNet overfits one synthetic batch with the matched loss."""
 
-import sys
-from pathlib import Path
-
 import pytest
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from synthetic import make_batch  # noqa: E402
-
-from boxmap.geometry.boxes import box_iou  # noqa: E402
-from boxmap.model import BoxMapNet  # noqa: E402
-from boxmap.objectives.losses import BoxMapCriterion  # noqa: E402
-from boxmap.objectives.metrics import door_f1, room_f1  # noqa: E402
+from boxmap.geometry.boxes import box_iou
+from boxmap.model import BoxMapNet
+from boxmap.objectives.losses import BoxMapCriterion
+from boxmap.objectives.metrics import door_f1, room_f1
 
 
 @pytest.fixture
@@ -23,9 +17,9 @@ def one_thread():
     torch.set_num_threads(n)
 
 
-def test_overfit_one_batch_matched(one_thread):
+def test_overfit_one_batch_matched(one_thread, synthetic_batch, loss_weights):
     torch.manual_seed(0)
-    x, targets = make_batch(4, seed=0)
+    x, targets = synthetic_batch(4, seed=0)
     net = BoxMapNet(
         backbone_channels=(8, 16, 32, 32),
         d_model=32,
@@ -38,7 +32,7 @@ def test_overfit_one_batch_matched(one_thread):
         decoder="detr",
         query_init="spread",
     )
-    crit = BoxMapCriterion(mode="matched", log_all=False)
+    crit = BoxMapCriterion(mode="matched", weights=loss_weights, log_all=False)
     steps = 300
     opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=0.0)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=steps, pct_start=0.15)

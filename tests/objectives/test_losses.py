@@ -3,10 +3,13 @@
 import numpy as np
 import pytest
 import torch
+from omegaconf import OmegaConf
 
+from boxmap.configs import compose
 from boxmap.geometry.tsdf import box_tsdf
 from boxmap.model import BoxMapNet
 from boxmap.objectives.losses import (
+    LOSS_TERMS,
     MATCHED_TERMS,
     PAPER_TERMS,
     BoxMapCriterion,
@@ -149,10 +152,10 @@ def test_doors_assigned_to_the_right_boxes_of_a_multibox_room():
 
 
 @pytest.mark.parametrize("mode", ["paper", "matched", "hybrid"])
-def test_criterion_finite_for_all_modes(mode):
+def test_criterion_finite_for_all_modes(mode, loss_weights):
     targets = [_target(p) for p in _plans()]
     net, out = _outputs()
-    crit = BoxMapCriterion(mode=mode, gamma_px=4.0, hybrid_switch_step=1)
+    crit = BoxMapCriterion(mode=mode, weights=loss_weights, gamma_px=4.0, hybrid_switch_step=1)
     res = crit(out, targets, step=5)
     expected = {"loss/total"} | {f"loss/{k}" for k in PAPER_TERMS + MATCHED_TERMS}
     assert set(res) == expected
@@ -166,42 +169,55 @@ def test_criterion_finite_for_all_modes(mode):
     torch.testing.assert_close(res["loss/total"], total)
 
 
-def test_hybrid_switches_on_the_paper_terms():
-    crit = BoxMapCriterion(mode="hybrid", hybrid_switch_step=100)
+def test_hybrid_switches_on_the_paper_terms(loss_weights):
+    crit = BoxMapCriterion(mode="hybrid", weights=loss_weights, hybrid_switch_step=100)
     assert crit.active_terms(99) == MATCHED_TERMS
     assert set(crit.active_terms(100)) == set(MATCHED_TERMS + PAPER_TERMS)
     with pytest.raises(ValueError):
-        BoxMapCriterion(mode="bogus")
-    with pytest.raises(ValueError):
-        BoxMapCriterion(weights={"nope": 1.0})
+        BoxMapCriterion(mode="bogus", weights=loss_weights)
+    with pytest.raises(ValueError, match="unknown"):
+        BoxMapCriterion(mode="matched", weights={**loss_weights, "nope": 1.0})
+    with pytest.raises(ValueError, match="missing"):
+        BoxMapCriterion(mode="matched", weights={k: v for k, v in loss_weights.items() if k != "gate"})
 
 
-def _grads(mode, targets):
+def test_the_config_weighs_every_term_and_paper_hybrid_share_them():
+    """conf/loss/matched.yaml holds the weights; paper and hybrid differ from it only where they say."""
+    loss = {m: OmegaConf.to_container(compose("config", [f"loss={m}"]).loss, resolve=True)
+            for m in ("matched", "paper", "hybrid")}
+    assert list(loss["matched"]["weights"]) == list(LOSS_TERMS)
+    for m in ("paper", "hybrid"):
+        assert loss[m]["mode"] == m and loss[m]["weights"] == loss["matched"]["weights"]
+        same = {k: v for k, v in loss[m].items() if k in loss["matched"] and k != "mode"}
+        assert same == {k: v for k, v in loss["matched"].items() if k != "mode"}
+
+
+def _grads(mode, targets, weights):
     net, out = _outputs(seed=3)
-    res = BoxMapCriterion(mode=mode)(out, targets)
+    res = BoxMapCriterion(mode=mode, weights=weights)(out, targets)
     res["loss/total"].backward()
     return res, torch.cat([p.grad.flatten() for p in net.parameters() if p.grad is not None])
 
 
-def test_paper_mode_gets_no_gradient_from_matching():
+def test_paper_mode_gets_no_gradient_from_matching(loss_weights):
     targets = [_target(p) for p in _plans()]
-    res, g = _grads("paper", targets)
+    res, g = _grads("paper", targets, loss_weights)
     assert all(not res[f"loss/{k}"].requires_grad for k in MATCHED_TERMS)
     assert res["loss/match_l1"] > 0  # still logged
     # moving the box labels changes the matched terms but not the paper gradient
     shifted = [
         dict(t, room_boxes=t["room_boxes"] * 0.5 + 0.2, door_boxes=t["door_boxes"] * 0.3) for t in targets
     ]
-    res2, g2 = _grads("paper", shifted)
+    res2, g2 = _grads("paper", shifted, loss_weights)
     assert res2["loss/match_l1"] != res["loss/match_l1"]
     torch.testing.assert_close(g, g2, rtol=0, atol=0)
     # and the labels do matter in matched mode
-    _, m1 = _grads("matched", targets)
-    _, m2 = _grads("matched", shifted)
+    _, m1 = _grads("matched", targets, loss_weights)
+    _, m2 = _grads("matched", shifted, loss_weights)
     assert not torch.allclose(m1, m2)
     # paper mode also works with label-free targets
     bare = [{"tsdf": t["tsdf"], "input": t["input"]} for t in targets]
-    res3, g3 = _grads("paper", bare)
+    res3, g3 = _grads("paper", bare, loss_weights)
     assert "loss/match_l1" not in res3
     torch.testing.assert_close(g, g3, rtol=0, atol=0)
 
@@ -216,7 +232,7 @@ def test_matched_loss_zero_at_the_targets():
     raw = torch.full((1, m, m), -30.0)
     raw[0, 0, 1] = raw[0, 1, 0] = 30.0
     out = {"pred_logits": logits, "pred_boxes": boxes, "door_boxes": door_boxes, "door_logits_raw": raw}
-    terms = MatchedBoxLoss()(out, [t])
+    terms = MatchedBoxLoss(aux_weights=(5.0, 2.0, 1.0))(out, [t])
     for k, v in terms.items():
         assert v.item() == pytest.approx(0.0, abs=1e-6), k
 
@@ -244,7 +260,7 @@ def test_tsdf_loss_matches_a_direct_render_over_all_pairs():
     torch.testing.assert_close(got["l2"], ((tsdf - pred) ** 2).mean())
 
 
-def test_criterion_with_empty_targets():
+def test_criterion_with_empty_targets(loss_weights):
     _, out = _outputs()
     empty = {
         "tsdf": -torch.ones(N, N),
@@ -253,37 +269,39 @@ def test_criterion_with_empty_targets():
         "door_boxes": torch.zeros(0, 4),
         "door_rooms": torch.zeros(0, 2, dtype=torch.long),
     }
-    res = BoxMapCriterion(mode="hybrid")(out, [empty, empty], step=0)
+    res = BoxMapCriterion(mode="hybrid", weights=loss_weights)(out, [empty, empty], step=0)
     assert all(torch.isfinite(v) for v in res.values())
     res["loss/total"].backward()
 
 
-def test_hybrid_matched_terms_fade_to_the_floor():
-    from boxmap.objectives.losses import BoxMapCriterion
-
-    c = BoxMapCriterion(mode="hybrid", hybrid_switch_step=100, hybrid_fade_steps=100, hybrid_floor=0.1)
+def test_hybrid_matched_terms_fade_to_the_floor(loss_weights):
+    c = BoxMapCriterion(
+        mode="hybrid", weights=loss_weights, hybrid_switch_step=100, hybrid_fade_steps=100, hybrid_floor=0.1
+    )
     assert c.matched_factor(0) == 1.0 and c.matched_factor(100) == 1.0
     assert c.matched_factor(150) == 0.5
     assert c.matched_factor(10_000) == 0.1
     assert "l2" not in c.active_terms(99) and "l2" in c.active_terms(100)
-    assert BoxMapCriterion(mode="matched").matched_factor(10_000) == 1.0
+    assert BoxMapCriterion(mode="matched", weights=loss_weights).matched_factor(10_000) == 1.0
 
 
-def test_aux_loss_trains_the_earlier_decoder_layers():
+def test_aux_loss_trains_the_earlier_decoder_layers(loss_weights):
     targets = [_target(p) for p in _plans()]
     torch.manual_seed(0)
     kw = dict(input_size=N, backbone_channels=(8, 8, 8, 8), d_model=16, nhead=2, num_encoder_layers=1,
               num_decoder_layers=2, dim_feedforward=16, num_queries=4, dropout=0.0)
     net = BoxMapNet(**kw, aux_outputs=True).train()
     out = net(torch.randn(2, 2, N, N))
-    crit = BoxMapCriterion(mode="matched")
+    crit = BoxMapCriterion(mode="matched", weights=loss_weights)
     res = crit(out, targets)
     # one aux layer: the room terms of layer 1, weighted as the final ones
     l1, giou, ce = crit.matched_loss.room_terms(
         out["aux_outputs"][0]["pred_logits"], out["aux_outputs"][0]["pred_boxes"], targets,
         crit.matched_loss.matcher(out["aux_outputs"][0], targets),
     )
-    torch.testing.assert_close(res["loss/match_aux"], 5 * l1 + 2 * giou + ce)
+    w = crit.weights
+    want = w["match_l1"] * l1 + w["match_giou"] * giou + w["match_ce"] * ce
+    torch.testing.assert_close(res["loss/match_aux"], want)
     # the aux term alone reaches the first decoder layer's feed-forward
     net.zero_grad()
     res["loss/match_aux"].backward()

@@ -22,10 +22,10 @@ import time
 
 import torch
 
-from boxmap.benches.model import net_from_config
+from boxmap.benches.model import net_and_criterion
 from boxmap.data.shards import ShardDataset, ShardWriter
 from boxmap.data.stream import ExplorationCrops, collate
-from boxmap.objectives.losses import BoxMapCriterion
+from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.training.module import BoxMapLitModule
 from boxmap.world.plans import SPLITS, PlanSource
 
@@ -88,9 +88,8 @@ def _train_rate(samples: list[dict], batch: int, threads: int, steps: int, model
     threads0 = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
-        net, cfg = net_from_config(model)
+        net, crit = net_and_criterion(model)
         net.train()
-        crit = BoxMapCriterion(mode="matched", gamma_px=float(cfg.model.gamma_px), log_all=False)
         opt = torch.optim.AdamW(net.parameters(), lr=1e-4)
         b = collate(samples[:batch])
         targets = BoxMapLitModule.targets_of(b)
@@ -124,7 +123,7 @@ def bench_data(
 ) -> dict:
     """The three rates and ``stream_over_train`` (see the module docstring)."""
     stream, kept = _stream_rate(seconds, n_rooms, max_updates, max(keep, batch), seed)
-    shards = _shard_rate(kept, seconds / 2, shard_size, 4.0)
+    shards = _shard_rate(kept, seconds / 2, shard_size, GAMMA_PX)
     train = _train_rate(kept, batch, threads, train_steps, model)
     tr = train[f"train_samples_per_s_{model}"]
     headline = ("stream_samples_per_s_per_worker", "shard_samples_per_s", f"train_samples_per_s_{model}")

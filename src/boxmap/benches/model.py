@@ -13,10 +13,11 @@ from boxmap.model.boxmap import count_parameters
 from boxmap.objectives.losses import BoxMapCriterion
 
 
-def net_from_config(name: str) -> tuple[torch.nn.Module, dict]:
-    """The net of ``conf/model/<name>.yaml`` and the composed config it came from."""
+def net_and_criterion(name: str) -> tuple[torch.nn.Module, BoxMapCriterion]:
+    """The net of ``conf/model/<name>.yaml`` and the training criterion of the default ``loss`` config
+    (matched), without the logging-only terms."""
     cfg = compose("config", overrides=[f"model={name}"])
-    return hydra.utils.instantiate(cfg.model.net), cfg
+    return hydra.utils.instantiate(cfg.model.net), hydra.utils.instantiate(cfg.loss, log_all=False)
 
 
 def _synthetic_batch(batch: int, size: int = 128, seed: int = 0):
@@ -45,7 +46,7 @@ def bench_model(
     out: dict = {}
     threads0 = torch.get_num_threads()
     for name in names:
-        net, cfg = net_from_config(name)
+        net, crit = net_and_criterion(name)
         res = {"parameters": count_parameters(net)}
         # inference: batch 1, one thread
         torch.set_num_threads(1)
@@ -63,7 +64,6 @@ def bench_model(
         # training step: batch train_batch, two threads, matched loss
         torch.set_num_threads(2)
         net.train()
-        crit = BoxMapCriterion(mode="matched", gamma_px=float(cfg.model.gamma_px), log_all=False)
         opt = torch.optim.AdamW(net.parameters(), lr=1e-4)
         xb, tb = _synthetic_batch(train_batch)
         times = []

@@ -1,14 +1,7 @@
 """BoxMapNet: CNN backbone, encoder-decoder transformer and room / door heads (paper Sec. III-A)."""
 
 from boxmap.model.backbone import Backbone
-from boxmap.model.boxmap import (
-    PRESETS,
-    QUERY_PARAMS,
-    BoxMapNet,
-    build_boxmap_net,
-    count_parameters,
-    load_weights,
-)
+from boxmap.model.boxmap import BoxMapNet, count_parameters
 from boxmap.model.heads import MLP, DoorHead, RoomHead, reference_boxes
 from boxmap.model.transformer import (
     Attention,
@@ -17,12 +10,11 @@ from boxmap.model.transformer import (
     PositionEmbeddingLearned,
     Transformer,
 )
+from boxmap.model.weights import QUERY_PARAMS, load_weights
 
 __all__ = [
     "Backbone",
     "BoxMapNet",
-    "PRESETS",
-    "build_boxmap_net",
     "count_parameters",
     "load_weights",
     "QUERY_PARAMS",

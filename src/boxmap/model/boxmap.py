@@ -1,9 +1,11 @@
-"""BoxMapNet: backbone + transformer + room and door heads (paper Fig. 2), and its size presets."""
+"""BoxMapNet: backbone + transformer + room and door heads (paper Fig. 2).
+
+Its sizes live in ``conf/model/*.yaml`` (``small``, ``paper``); :func:`boxmap.configs.net_kwargs` reads them.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 from torch import Tensor, nn
 
@@ -11,36 +13,7 @@ from boxmap.model.backbone import Backbone
 from boxmap.model.heads import DoorHead, RoomHead
 from boxmap.model.transformer import PositionEmbeddingLearned, Transformer
 
-__all__ = ["BoxMapNet", "PRESETS", "build_boxmap_net", "count_parameters", "load_weights", "QUERY_PARAMS"]
-
-QUERY_PARAMS: tuple[str, ...] = ("query_embed.weight", "room_head.reference")
-"""Parameters with one row per query: :func:`load_weights` copies them across query counts."""
-
-PRESETS: dict[str, dict[str, Any]] = {
-    # the paper's sizes (Sec. III-A): 32/64/128/256 backbone, 4 + 4 layers, M = 6 (five-room plans)
-    "paper": dict(
-        backbone_channels=(32, 64, 128, 256),
-        d_model=256,
-        nhead=8,
-        num_encoder_layers=4,
-        num_decoder_layers=4,
-        dim_feedforward=1024,
-        num_queries=6,
-        decoder="paper",
-    ),
-    # the ~1 M-parameter prototype of DESIGN.md
-    "small": dict(
-        backbone_channels=(16, 32, 64, 128),
-        d_model=128,
-        nhead=8,
-        num_encoder_layers=2,
-        num_decoder_layers=2,
-        dim_feedforward=256,
-        num_queries=8,
-        decoder="detr",
-    ),
-}
-"""Keyword presets of :class:`BoxMapNet`; :func:`build_boxmap_net` merges overrides into one."""
+__all__ = ["BoxMapNet", "count_parameters"]
 
 
 class BoxMapNet(nn.Module):
@@ -144,43 +117,6 @@ class BoxMapNet(nn.Module):
         return out
 
 
-def build_boxmap_net(preset: str | None = "small", **overrides: Any) -> BoxMapNet:
-    """:class:`BoxMapNet` from a :data:`PRESETS` entry (``None``: the class defaults) with overrides.
-
-    Hydra: ``_target_: boxmap.model.build_boxmap_net``, ``preset: small``, plus any keyword to override.
-    """
-    kwargs: dict[str, Any] = {}
-    if preset is not None:
-        if preset not in PRESETS:
-            raise ValueError(f"unknown preset {preset!r}; choose from {sorted(PRESETS)}")
-        kwargs.update(PRESETS[preset])
-    kwargs.update(overrides)
-    return BoxMapNet(**kwargs)
-
-
 def count_parameters(model: nn.Module, trainable_only: bool = True) -> int:
     """Number of (trainable) parameters."""
     return sum(p.numel() for p in model.parameters() if p.requires_grad or not trainable_only)
-
-
-def load_weights(net: nn.Module, state: dict[str, Tensor]) -> list[str]:
-    """Load ``state`` into ``net`` strictly, except that the per-query rows (:data:`QUERY_PARAMS`) may
-    differ in number: the first ``min(M_src, M)`` rows are copied, further queries keep their
-    initialisation (warm-starting a net with more queries). Returns the names resized that way.
-
-    Raises ``RuntimeError`` (as ``load_state_dict``) on missing/unexpected keys or other shape mismatches.
-    """
-    own = net.state_dict()
-    state = dict(state)
-    resized = []
-    for name in QUERY_PARAMS:
-        if name in state and name in own and state[name].shape != own[name].shape:
-            src, dst = state[name], own[name].clone()
-            if src.shape[1:] != dst.shape[1:]:
-                raise RuntimeError(f"size mismatch for {name}: {tuple(src.shape)} vs {tuple(dst.shape)}")
-            k = min(src.shape[0], dst.shape[0])
-            dst[:k] = src[:k]
-            state[name] = dst
-            resized.append(name)
-    net.load_state_dict(state)
-    return resized

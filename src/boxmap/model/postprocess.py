@@ -17,8 +17,9 @@ class CropPrediction:
         door_boxes: ``[D, 4]`` doors between two kept room boxes.
         door_rooms: ``[D, 2]`` indices into ``room_boxes`` of each door's two boxes.
         door_scores: ``[D]``.
-        room_exact: optional ``bool [K]``: rooms measured whole (:func:`boxmap.mapping.refine.refine_prediction`),
-            whose boxes the measurements fix; ``None``: none.
+        room_exact: optional ``bool [K]``: rooms measured whole
+            (:func:`boxmap.mapping.refine.refine_prediction`), whose boxes the measurements fix;
+            ``None``: none.
     """
 
     room_boxes: np.ndarray

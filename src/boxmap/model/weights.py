@@ -24,6 +24,9 @@ from boxmap.model.postprocess import CropPrediction, outputs_to_predictions
 DEFAULT_WEIGHTS = "boxmap_small.pt"
 """File name of the shipped model inside the package's ``assets`` folder."""
 
+QUERY_PARAMS: tuple[str, ...] = ("query_embed.weight", "room_head.reference")
+"""Parameters with one row per query: :func:`load_weights` copies them across query counts."""
+
 
 def default_weights_path() -> Path:
     return Path(str(resources.files("boxmap") / "assets" / DEFAULT_WEIGHTS))
@@ -97,6 +100,29 @@ def load_net(path: str | Path | None = None) -> tuple[torch.nn.Module, float]:
     except RuntimeError as e:
         raise BoxMapError(f"{path}: weights do not fit the net config ({str(e).splitlines()[0]})") from None
     return net.eval(), gamma
+
+
+def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[str]:
+    """Load ``state`` into ``net`` strictly, except that the per-query rows (:data:`QUERY_PARAMS`) may
+    differ in number: the first ``min(M_src, M)`` rows are copied, further queries keep their
+    initialisation (warm-starting a net with more queries). Returns the names resized that way.
+
+    Raises ``RuntimeError`` (as ``load_state_dict``) on missing/unexpected keys or other shape mismatches.
+    """
+    own = net.state_dict()
+    state = dict(state)
+    resized = []
+    for name in QUERY_PARAMS:
+        if name in state and name in own and state[name].shape != own[name].shape:
+            src, dst = state[name], own[name].clone()
+            if src.shape[1:] != dst.shape[1:]:
+                raise RuntimeError(f"size mismatch for {name}: {tuple(src.shape)} vs {tuple(dst.shape)}")
+            k = min(src.shape[0], dst.shape[0])
+            dst[:k] = src[:k]
+            state[name] = dst
+            resized.append(name)
+    net.load_state_dict(state)
+    return resized
 
 
 def _legacy_net_config(path: Path, state: dict) -> dict:

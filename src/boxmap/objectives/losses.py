@@ -8,7 +8,8 @@ Targets are a list (length ``B``) of dicts, tensors on any device (moved to the 
   weight on input walls (optional);
 * ``room_boxes`` ``float [R, 4]`` normalised ``(x0, y0, x1, y1)``; ``room_ids`` ``long [R]``;
   ``door_boxes`` ``float [D, 4]``; ``door_rooms`` ``long [D, 2]`` (``room_ids`` values); optional
-  ``door_box_pairs`` ``long [D, 2]`` (see :mod:`boxmap.objectives.matcher`). Only the matched loss reads these.
+  ``door_box_pairs`` ``long [D, 2]`` (see :mod:`boxmap.objectives.matcher`). Only the matched loss reads
+  these.
 
 Outputs are :class:`boxmap.model.BoxMapNet`'s dict. Every loss term is a scalar; :class:`BoxMapCriterion`
 returns them all, unweighted, under ``loss/<name>`` beside the weighted ``loss/total``.
@@ -35,7 +36,7 @@ __all__ = [
     "BoxMapCriterion",
     "PAPER_TERMS",
     "MATCHED_TERMS",
-    "DEFAULT_WEIGHTS",
+    "LOSS_TERMS",
 ]
 
 PAPER_TERMS: tuple[str, ...] = ("l2", "wall", "door", "iou", "gate")
@@ -48,20 +49,8 @@ MATCHED_TERMS: tuple[str, ...] = (
     "match_door_ce",
     "match_aux",
 )
-DEFAULT_WEIGHTS: dict[str, float] = {
-    "l2": 1.0,
-    "wall": 1.0,
-    "door": 1.0,
-    "iou": 1.0,
-    "gate": 1.0,
-    "match_l1": 5.0,
-    "match_giou": 2.0,
-    "match_ce": 1.0,
-    "match_door_l1": 5.0,
-    "match_door_giou": 2.0,
-    "match_door_ce": 1.0,
-    "match_aux": 1.0,
-}
+LOSS_TERMS: tuple[str, ...] = PAPER_TERMS + MATCHED_TERMS
+"""Every term :class:`BoxMapCriterion` weighs; their weights live in ``conf/loss/matched.yaml``."""
 
 
 def _door_pairs(outputs: Mapping[str, Tensor], drop_closed: bool = False) -> tuple[Tensor, Tensor]:
@@ -168,14 +157,16 @@ class MatchedBoxLoss(nn.Module):
     (``1 - GIoU`` / number of target boxes), ``match_ce`` (existence BCE over all ``M`` queries: 1 for
     matched, 0 for the rest weighted by ``eos_coef``).
 
-    Doors (targets through the room matching, :func:`boxmap.objectives.matcher.door_pair_targets`): ``match_door_l1``
-    and ``match_door_giou`` on the door boxes of target pairs / number of door targets, ``match_door_ce``
-    the BCE over all pairs ``i < j`` on the *unmasked* logits ``door_logits_raw`` (the adjacency mask would
-    stop the gradient where the predicted rooms do not touch yet), negatives weighted by ``door_neg_weight``.
+    Doors (targets through the room matching, :func:`boxmap.objectives.matcher.door_pair_targets`):
+    ``match_door_l1`` and ``match_door_giou`` on the door boxes of target pairs / number of door targets,
+    ``match_door_ce`` the BCE over all pairs ``i < j`` on the *unmasked* logits ``door_logits_raw`` (the
+    adjacency mask would stop the gradient where the predicted rooms do not touch yet), negatives weighted
+    by ``door_neg_weight``.
 
     ``match_aux``: when the outputs carry ``aux_outputs`` (earlier decoder layers, DETR's auxiliary
     decoding losses), the mean over those layers of ``w_l1 * l1 + w_giou * giou + w_ce * ce`` of their
-    rooms, each layer matched on its own (``aux_weights``, the criterion's room weights); 0 without.
+    rooms, each layer matched on its own (``aux_weights = (w_l1, w_giou, w_ce)``, the criterion passes its
+    room weights); 0 without.
 
     ``forward(outputs, targets, indices=None) -> dict`` of the seven terms; ``indices`` from the matcher
     (computed when None).
@@ -186,7 +177,8 @@ class MatchedBoxLoss(nn.Module):
         matcher: HungarianMatcher | None = None,
         eos_coef: float = 1.0,
         door_neg_weight: float = 1.0,
-        aux_weights: tuple[float, float, float] = (5.0, 2.0, 1.0),
+        *,
+        aux_weights: tuple[float, float, float],
     ):
         super().__init__()
         self.matcher = matcher or HungarianMatcher()
@@ -278,9 +270,9 @@ class BoxMapCriterion(nn.Module):
             ``"matched"``: the :class:`MatchedBoxLoss` terms; ``"hybrid"``: the matched terms always, plus
             the paper's from step ``hybrid_switch_step`` on, while the matched terms fade linearly over
             ``hybrid_fade_steps`` to ``hybrid_floor`` of their weight (the TSDF terms take over; the floor
-            keeps the boxes anchored to labels, without which they collapse, DESIGN.md).
-        weights: per-term weights overriding :data:`DEFAULT_WEIGHTS` (keys :data:`PAPER_TERMS`,
-            :data:`MATCHED_TERMS`).
+            keeps the boxes anchored to labels, without which they collapse, docs/design.md).
+        weights: the weight of every term of :data:`LOSS_TERMS` (``conf/loss/matched.yaml``'s
+            ``weights``: the one place they are set).
         gamma_px: TSDF truncation in pixels; must match the targets' ``tsdf``.
         hybrid_switch_step, hybrid_fade_steps, hybrid_floor: see ``mode``.
         door_weight, near_zero, doors_in_map: of :class:`TSDFLoss`.
@@ -296,8 +288,8 @@ class BoxMapCriterion(nn.Module):
 
     def __init__(
         self,
-        mode: str = "matched",
-        weights: Mapping[str, float] | None = None,
+        mode: str,
+        weights: Mapping[str, float],
         gamma_px: float = GAMMA_PX,
         hybrid_switch_step: int = 0,
         hybrid_fade_steps: int = 1000,
@@ -315,11 +307,14 @@ class BoxMapCriterion(nn.Module):
         super().__init__()
         if mode not in ("paper", "matched", "hybrid"):
             raise ValueError(f"mode must be 'paper', 'matched' or 'hybrid', got {mode!r}")
-        unknown = set(weights or {}) - set(DEFAULT_WEIGHTS)
-        if unknown:
-            raise ValueError(f"unknown loss weights {sorted(unknown)}; known: {sorted(DEFAULT_WEIGHTS)}")
+        unknown, missing = set(weights) - set(LOSS_TERMS), set(LOSS_TERMS) - set(weights)
+        if unknown or missing:
+            raise ValueError(
+                f"loss weights: unknown {sorted(unknown)}, missing {sorted(missing)}; "
+                f"terms: {list(LOSS_TERMS)}"
+            )
         self.mode = mode
-        self.weights = {**DEFAULT_WEIGHTS, **{k: float(v) for k, v in (weights or {}).items()}}
+        self.weights = {k: float(weights[k]) for k in LOSS_TERMS}
         self.gamma_px = float(gamma_px)
         self.hybrid_switch_step = int(hybrid_switch_step)
         self.hybrid_fade_steps = max(int(hybrid_fade_steps), 1)

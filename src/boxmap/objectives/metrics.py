@@ -77,8 +77,9 @@ def door_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: f
 
 
 def prediction_counts(preds, targets: list[dict[str, Tensor]], iou_threshold: float = 0.5) -> dict:
-    """``{"room": (tp, n_pred, n_gt), "door": (...)}`` of :class:`boxmap.model.postprocess.CropPrediction` s (e.g.
-    refined ones, :mod:`boxmap.mapping.refine`) against the targets, matched as :func:`room_counts` does."""
+    """``{"room": (tp, n_pred, n_gt), "door": (...)}`` of :class:`boxmap.model.postprocess.CropPrediction` s
+    (e.g. refined ones, :mod:`boxmap.mapping.refine`) against the targets, matched as :func:`room_counts`
+    does."""
     out = {}
     for kind in ("room", "door"):
         key = f"{kind}_boxes"

@@ -26,9 +26,8 @@ from boxmap.errors import BoxMapError
 from boxmap.geometry.boxes import upper_pairs
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.mapping.refine import measured_of_input, refine_prediction
-from boxmap.model import load_weights
 from boxmap.model.postprocess import outputs_to_predictions
-from boxmap.model.weights import load_net
+from boxmap.model.weights import load_net, load_weights
 from boxmap.objectives.metrics import door_counts, f1_scores, predicted_tsdf, prediction_counts, room_counts
 from boxmap.training.images import prediction_panel
 
@@ -45,7 +44,7 @@ class BoxMapLitModule(pl.LightningModule):
     net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
     pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
         model); their net must have the same architecture, but for the number of queries (the first
-        queries are copied, :func:`boxmap.model.load_weights`).
+        queries are copied, :func:`boxmap.model.weights.load_weights`).
     """
     def __init__(
         self,
