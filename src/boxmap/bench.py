@@ -1,11 +1,13 @@
-"""``python -m boxmap.bench {sim,plan,model,data}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,pathing,model,data}``: speed benchmarks, one JSON object on stdout.
 
+``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
 inputs), because these machines are shared and absolute numbers drift.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -21,72 +23,62 @@ from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every benchmark's arguments (one sub-command each)."""
     p = cli.parser("python -m boxmap.bench", "Speed benchmarks; print one JSON object.")
     sub = p.add_subparsers(dest="what", required=True)
-    s = sub.add_parser(
-        "sim",
-        help="laser scans per second (local map included) beside a plain per-ray reference",
-        formatter_class=p.formatter_class,
-    )
+
+    def add(name: str, text: str, aliases: Sequence[str] = ()) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=text, aliases=list(aliases), formatter_class=p.formatter_class)
+
+    s = add("sim", "laser scans per second (local map included) beside a plain per-ray reference")
     s.add_argument("--plan", help="plan file of any supported format (default: generated seed 0)")
     s.add_argument("--beams", type=int, default=360)
     s.add_argument("--range", type=float, default=9.0, dest="max_range", help="metres")
     s.add_argument("--seconds", type=float, default=2.0, help="time spent on each side")
-    q = sub.add_parser(
-        "plan",
-        help="A* milliseconds beside skimage's MCP_Geometric on a 256x256 map",
-        formatter_class=p.formatter_class,
-    )
+    q = add("pathing", "A* milliseconds beside skimage's MCP_Geometric on a 256x256 map", aliases=["plan"])
     q.add_argument("--size", type=int, default=256)
     q.add_argument("--seed", type=int, default=0)
-    m = sub.add_parser(
-        "model",
-        help="parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)",
-        formatter_class=p.formatter_class,
-    )
+    m = add("model", "parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)")
     m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model)")
     m.add_argument("--batch", type=int, default=32, help="training batch size")
-    d = sub.add_parser(
-        "data",
-        help="samples/s of one streaming worker, of shard reading, and consumed by training",
-        formatter_class=p.formatter_class,
-    )
+    d = add("data", "samples/s of one streaming worker, of shard reading, and consumed by training")
     d.add_argument("--seconds", type=float, default=3.0, help="streaming time (shard reading: half)")
     d.add_argument("--batch", type=int, default=16, help="training batch size")
     d.add_argument("--threads", type=int, default=2, help="torch threads of the training steps")
     d.add_argument("--model", default="small", help="model config (conf/model) of the training steps")
-    args = p.parse_args(argv)
+    return p
+
+
+def run_sim(args: argparse.Namespace) -> dict:
+    """The laser benchmark on ``--plan`` (default: the generated plan of seed 0, five rooms)."""
+    plan = read_plan(args.plan) if args.plan else generate(0, 5)
+    world = rasterize(plan)
+    res = bench_sim(
+        world.occupancy,
+        None,
+        beams=args.beams,
+        max_range=args.max_range,
+        resolution=world.spec.resolution,
+        seconds=args.seconds,
+    )
+    return {"plan": plan.name, "grid": list(world.occupancy.shape), **res}
+
+
+BENCHES = {
+    "sim": run_sim,
+    "pathing": lambda a: bench_plan(size=a.size, seed=a.seed),
+    "plan": lambda a: bench_plan(size=a.size, seed=a.seed),
+    "data": lambda a: bench_data(seconds=a.seconds, batch=a.batch, threads=a.threads, model=a.model),
+    "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
+}
+"""Sub-command -> ``(parsed arguments) -> result dict``."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-
-    if args.what == "sim":
-
-        if args.plan:
-
-            plan = read_plan(args.plan)
-        else:
-
-            plan = generate(0, 5)
-        world = rasterize(plan)
-        res = bench_sim(
-            world.occupancy,
-            None,
-            beams=args.beams,
-            max_range=args.max_range,
-            resolution=world.spec.resolution,
-            seconds=args.seconds,
-        )
-        res = {"plan": plan.name, "grid": list(world.occupancy.shape), **res}
-    elif args.what == "plan":
-
-        res = bench_plan(size=args.size, seed=args.seed)
-    elif args.what == "data":
-
-        res = bench_data(seconds=args.seconds, batch=args.batch, threads=args.threads, model=args.model)
-    else:
-
-        res = bench_model(tuple(args.models), train_batch=args.batch)
-    print(json.dumps(res))
+    print(json.dumps(BENCHES[args.what](args)))
     return 0
 
 

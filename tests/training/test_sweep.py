@@ -1,4 +1,4 @@
-"""A 2-trial Optuna sweep runs end to end (the command of the issue, on tiny settings)."""
+"""A 2-trial Optuna sweep runs end to end (the sweep command of sweeps/README.md, on tiny settings)."""
 
 import subprocess
 import sys

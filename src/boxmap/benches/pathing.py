@@ -1,6 +1,6 @@
 """Timing of :func:`boxmap.pathing.astar` against scikit-image's ``MCP_Geometric`` (and networkx) on a maze.
 
-Run ``python -m boxmap.benches.pathing`` to print the result dictionary.
+Run ``python -m boxmap.bench pathing`` (or ``plan``) to print the result as JSON.
 
 The map is an apartment-like recursive-division maze (walls 2 px thick, one door per wall), so the
 shortest path between the two far cells snakes through most rooms. The query goes from one end of the
@@ -13,13 +13,26 @@ wall cell is allowed); our A* does not, so its path can be slightly longer. Both
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from boxmap.pathing.astar import _DC, _DR, _STEP, astar, astar_mask, dijkstra_costs, traversable_mask
+from boxmap.pathing.astar import (
+    SQRT2,
+    astar,
+    astar_mask,
+    dijkstra_costs,
+    octile_distance,
+    traversable_mask,
+)
 from boxmap.world.grid import FREE, OCCUPIED
+
+MOVES: tuple[tuple[int, int, float], ...] = (
+    (-1, 0, 1.0), (1, 0, 1.0), (0, -1, 1.0), (0, 1, 1.0),
+    (-1, -1, SQRT2), (-1, 1, SQRT2), (1, -1, SQRT2), (1, 1, SQRT2),
+)
+"""The 8-connected moves ``(d_row, d_col, cost)`` of the networkx reference graph, straight ones first: the
+moves and costs of :func:`~boxmap.pathing.astar.astar`, which never cuts a wall corner diagonally."""
 
 
 def maze_map(
@@ -83,21 +96,47 @@ def _median_ms(fn, repeats: int) -> float:
     return 1e3 * float(np.median(times))
 
 
-def _networkx_graph(mask: np.ndarray):
-    import networkx as nx
+def networkx_graph(mask: np.ndarray):
+    """The 8-connected graph of ``mask``'s free cells (:data:`MOVES`; no diagonal past a wall corner)."""
+    import networkx as nx  # deferred: networkx is only the benchmark's second reference
 
     H, W = mask.shape
     G = nx.Graph()
     for r, c in zip(*np.nonzero(mask), strict=True):
         G.add_node((int(r), int(c)))
-        for k in range(8):
-            vr, vc = r + _DR[k], c + _DC[k]
+        for k, (dr, dc, step) in enumerate(MOVES):
+            vr, vc = r + dr, c + dc
             if not (0 <= vr < H and 0 <= vc < W) or not mask[vr, vc]:
                 continue
             if k >= 4 and not (mask[vr, c] and mask[r, vc]):
                 continue
-            G.add_edge((int(r), int(c)), (int(vr), int(vc)), weight=float(_STEP[k]))
+            G.add_edge((int(r), int(c)), (int(vr), int(vc)), weight=float(step))
     return G
+
+
+def _time_networkx(mask: np.ndarray, start, goal) -> tuple[float, float]:
+    """``(milliseconds, path cost)`` of one networkx A* run (octile heuristic; graph build excluded)."""
+    import networkx as nx  # deferred: networkx is only the benchmark's second reference
+
+    G = networkx_graph(mask)
+    t0 = time.perf_counter()
+    nx_path = nx.astar_path(G, start, goal, heuristic=octile_distance, weight="weight")
+    nx_ms = 1e3 * (time.perf_counter() - t0)
+    return nx_ms, float(nx.path_weight(G, nx_path, weight="weight"))
+
+
+def _mcp_query(mask: np.ndarray, start, goal):
+    """A function running one ``MCP_Geometric`` query: ``() -> (path, cost)``."""
+    from skimage.graph import MCP_Geometric  # deferred: scikit-image is only the benchmark's reference
+
+    costs = np.where(mask, 1.0, np.inf)
+
+    def run_mcp():
+        m = MCP_Geometric(costs, fully_connected=True)
+        cum, _ = m.find_costs(starts=[start], ends=[goal])
+        return m.traceback(goal), float(cum[goal])
+
+    return run_mcp
 
 
 def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networkx: bool = True) -> dict:
@@ -108,8 +147,6 @@ def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networ
     ``ratio_mcp_over_astar``, both path costs and steps, ``networkx_ms`` (one run, graph build excluded;
     ``None`` when skipped), the query and the map size.
     """
-    from skimage.graph import MCP_Geometric
-
     occ = maze_map(size, seed)
     mask = traversable_mask(occ)
     start, goal = far_pair(mask)
@@ -119,35 +156,13 @@ def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networ
     astar_mask(mask, start, goal)
     if path is None:  # pragma: no cover - the maze is connected by construction
         raise RuntimeError("benchmark maze is disconnected")
-
-    costs = np.where(mask, 1.0, np.inf)
-
-    def run_mcp():
-        m = MCP_Geometric(costs, fully_connected=True)
-        cum, _ = m.find_costs(starts=[start], ends=[goal])
-        return m.traceback(goal), float(cum[goal])
-
+    run_mcp = _mcp_query(mask, start, goal)
     mcp_path, mcp_cost = run_mcp()
 
     astar_ms = _median_ms(lambda: astar(occ, start, goal), repeats)
     astar_mask_ms = _median_ms(lambda: astar_mask(mask, start, goal), repeats)
     mcp_ms = _median_ms(run_mcp, repeats)
-
-    nx_ms = None
-    nx_cost = None
-    if include_networkx:
-        import networkx as nx
-
-        G = _networkx_graph(mask)
-
-        def h(a, b):
-            dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
-            return max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
-
-        t0 = time.perf_counter()
-        nx_path = nx.astar_path(G, start, goal, heuristic=h, weight="weight")
-        nx_ms = 1e3 * (time.perf_counter() - t0)
-        nx_cost = float(nx.path_weight(G, nx_path, weight="weight"))
+    nx_ms, nx_cost = _time_networkx(mask, start, goal) if include_networkx else (None, None)
 
     return {
         "size": int(size),
@@ -167,9 +182,3 @@ def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networ
         "networkx_ms": nx_ms,
         "path_cost_networkx": nx_cost,
     }
-
-
-if __name__ == "__main__":  # pragma: no cover
-    import pprint
-
-    pprint.pprint(bench_plan())

@@ -56,7 +56,27 @@ def bench_sim(
         raise ValueError("no poses to time")
     for p in pose_list:  # compile (or load the cache) and validate every pose outside the timed loop
         laser.scan(occ, p)
+    ours = _time_laser(laser, occ, pose_list, seconds, size)
+    m, ref_per_s = _time_reference(occ, pose_list, beams, max_range, resolution, seconds / 4.0, size)
+    n, n_stats = ours["scans"], min(ours["scans"], len(pose_list))
+    return {
+        "scans_per_s": ours["scans_per_s"],
+        "rays_per_s": ours["scans_per_s"] * beams,
+        "beams": beams,
+        "range_px": max_range / resolution,
+        "reference_scans_per_s": ref_per_s,
+        "speedup": ours["scans_per_s"] / ref_per_s,
+        "wall_scans_per_s": n / ours["wall"],
+        "scans": n,
+        "reference_scans": m,
+        "mean_range_px": ours["range_sum"] / n_stats / resolution,
+        "hit_fraction": ours["hit_sum"] / (n_stats * beams),
+    }
 
+
+def _time_laser(laser: Laser, occ: np.ndarray, pose_list: list, seconds: float, size: int) -> dict:
+    """Whole passes of :meth:`Laser.scan_map` over the poses for ``seconds``: ``scans``, ``scans_per_s``
+    (per CPU second), ``wall`` seconds, and the range sum and hit count of the first pass."""
     n = 0
     range_sum = 0.0
     hit_sum = 0
@@ -74,13 +94,15 @@ def bench_sim(
             break
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    scans_per_s = n / cpu
-    n_stats = min(n, len(pose_list))
+    return {"scans": n, "scans_per_s": n / cpu, "wall": wall, "range_sum": range_sum, "hit_sum": hit_sum}
 
+
+def _time_reference(occ, pose_list, beams, max_range, resolution, seconds: float, size: int):
+    """``(scans, scans per CPU second)`` of the plain-Python reference (map and crop), at least 2 scans."""
     m = 0
     t0 = time.perf_counter()
     c0 = time.process_time()
-    ref_deadline = t0 + seconds / 4.0
+    ref_deadline = t0 + seconds
     while True:
         p = pose_list[m % len(pose_list)]
         _, world = reference_scan(occ, p, beams, max_range, resolution, return_map=True)
@@ -88,18 +110,4 @@ def bench_sim(
         m += 1
         if m >= 2 and time.perf_counter() >= ref_deadline:
             break
-    ref_per_s = m / (time.process_time() - c0)
-
-    return {
-        "scans_per_s": scans_per_s,
-        "rays_per_s": scans_per_s * beams,
-        "beams": beams,
-        "range_px": max_range / resolution,
-        "reference_scans_per_s": ref_per_s,
-        "speedup": scans_per_s / ref_per_s,
-        "wall_scans_per_s": n / wall,
-        "scans": n,
-        "reference_scans": m,
-        "mean_range_px": range_sum / n_stats / resolution,
-        "hit_fraction": hit_sum / (n_stats * beams),
-    }
+    return m, m / (time.process_time() - c0)

@@ -40,7 +40,7 @@ def reference_boxes(
 
     ``"random"``: centres uniform in ``[0.1, 0.9]``, sides 0.3 (the paper's randomly initialised queries).
     ``"spread"``: centres on a ``ceil(sqrt(M))``-square grid over the crop, sides one grid cell
-    (DESIGN.md's mitigation against boxes collapsing onto the outline).
+    (docs/design.md: a mitigation against boxes collapsing onto the outline).
     """
     if query_init == "random":
         c = torch.rand(num_queries, 2, generator=generator) * 0.8 + 0.1

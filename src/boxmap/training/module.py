@@ -20,6 +20,7 @@ from collections.abc import Callable
 import lightning.pytorch as pl
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from torch import nn
 
 from boxmap.errors import BoxMapError
@@ -36,11 +37,12 @@ class BoxMapLitModule(pl.LightningModule):
     """Args:
     net: the network (:class:`boxmap.model.BoxMapNet`).
     criterion: :class:`boxmap.objectives.losses.BoxMapCriterion`.
-    optimizer: a partial ``torch.optim`` constructor (Hydra ``_partial_: true``) taking the parameters.
+    optimizer: a partial ``torch.optim`` constructor (Hydra ``_partial_: true``) taking the parameters
+        (``model.optimizer`` of ``conf/model/small.yaml``).
     scheduler: optional partial LR scheduler taking the optimiser; stepped every training step.
     gamma_px: TSDF truncation (the targets' and the rendering's).
     image_every_n_steps: TensorBoard images every N training steps (0: never).
-    name: a label for the size preset (logged as a hyper-parameter).
+    name: the model config's name (``conf/model/<name>.yaml``), logged as a hyper-parameter.
     net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
     pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
         model); their net must have the same architecture, but for the number of queries (the first
@@ -50,7 +52,7 @@ class BoxMapLitModule(pl.LightningModule):
         self,
         net: nn.Module,
         criterion: nn.Module,
-        optimizer: Callable | None = None,
+        optimizer: Callable,
         scheduler: Callable | None = None,
         gamma_px: float = GAMMA_PX,
         image_every_n_steps: int = 200,
@@ -60,8 +62,6 @@ class BoxMapLitModule(pl.LightningModule):
     ):
         super().__init__()
         if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
-            from omegaconf import OmegaConf
-
             net_config = OmegaConf.to_container(net_config, resolve=True)
         self.save_hyperparameters(ignore=["net", "criterion", "optimizer", "scheduler"], logger=False)
         self.net = net
@@ -72,7 +72,6 @@ class BoxMapLitModule(pl.LightningModule):
         self.image_every_n_steps = int(image_every_n_steps)
         self._val_counts = None
         if pretrained:
-
             src, _ = load_net(pretrained)
             try:
                 load_weights(self.net, src.state_dict())
@@ -177,7 +176,6 @@ class BoxMapLitModule(pl.LightningModule):
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
         c = {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
         if refined:
-
             inputs = batch["input"].cpu().numpy()
             measured = batch.get("measured")
             preds = [
@@ -219,8 +217,7 @@ class BoxMapLitModule(pl.LightningModule):
 
     # --- optimisation --------------------------------------------------------------------------------
     def configure_optimizers(self):
-        factory = self.optimizer_factory or (lambda params: torch.optim.AdamW(params, lr=3e-4))
-        opt = factory(params=self.parameters())
+        opt = self.optimizer_factory(params=self.parameters())
         if self.scheduler_factory is None:
             return opt
         sched = self.scheduler_factory(optimizer=opt)

@@ -88,17 +88,19 @@ def train(cfg: DictConfig) -> dict[str, float]:
 
 
 def exploration_table(module, tcfg, out: Path) -> str:
-    """A short exploration evaluation (:func:`boxmap.explore.batch.evaluate_plans`) with ``module``'s net; returns its Table-I markdown."""
+    """A short exploration evaluation (:func:`boxmap.explore.batch.evaluate_plans`) with ``module``'s net
+    on ``tcfg`` (``explore_table`` of the config: ``n_plans``, ``n_rooms``, ``n_starts``, ``strategies``);
+    returns its Table-I markdown."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # batch-1 inference: more threads only contend
     try:
         net = copy.deepcopy(module.net).cpu().eval()
         predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px))
-        plans = load_plans(None, int(tcfg.get("n_plans", 3)), int(tcfg.get("n_rooms", 5)))
+        plans = load_plans(None, int(tcfg.n_plans), int(tcfg.n_rooms))
         evaluate_plans(
             plans,
-            list(tcfg.get("strategies", ["greedy", "frontier", "oracle"])),
-            int(tcfg.get("n_starts", 1)),
+            list(tcfg.strategies),
+            int(tcfg.n_starts),
             predictor,
             out=out,
             progress=True,
