@@ -7,8 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from tqdm import tqdm
 
+from boxmap.configs import compose
 from boxmap.data.stream import ExplorationCrops
 from boxmap.mapping.refine import measured_of_input, refine_prediction
 from boxmap.model.weights import Predictor, weights_path_of
@@ -22,7 +24,7 @@ def score(
     n_plans: int = 16,
     n_crops: int = 64,
     seed: int | None = None,
-    n_rooms=(3, 6),
+    n_rooms=None,
     labels: dict | None = None,
     threshold: float = 0.5,
     progress: bool = True,
@@ -30,20 +32,21 @@ def score(
     """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
     :func:`boxmap.mapping.refine.refine_prediction` on the measured map.
 
-    The crops are the validation set of training (``conf/data/stream.yaml``: frontier episodes on the
-    split's first ``n_plans`` generated plans, stream seed 1 for ``val`` and 2 for ``test``, labels
-    ``min_observed`` 0.05 / ``min_observed_door`` 0.25), so the numbers equal ``val/room_f1``,
-    ``val/room_f1_refined`` ... of a training run.
+    The crops are the validation set of training (frontier episodes on the split's first ``n_plans``
+    generated plans, stream seed 1 for ``val`` and 2 for ``test``; ``n_rooms`` (None: the config's), the
+    episodes' ``explore`` settings and the ``labels`` (None: the config's) of ``conf/data/stream.yaml``),
+    so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run.
     """
+    data = OmegaConf.to_container(compose("config").data, resolve=True)
     start = split_start(split)
     seed = {"train": 0, "val": 1, "test": 2}[split] if seed is None else int(seed)
-    labels = {"min_observed": 0.05, "min_observed_door": 0.25} if labels is None else labels
+    n_rooms = tuple(data["n_rooms"] if n_rooms is None else n_rooms)
     ds = ExplorationCrops(
-        PlanSource(n_plans=n_plans, seed_start=start, n_rooms=tuple(n_rooms)),
+        PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms),
         length=n_crops,
         seed=seed,
-        explore={"max_updates": 30},
-        labels=labels,
+        explore=data["explore"],
+        labels=data["labels"] if labels is None else labels,
     )
     predictor = Predictor.load(path, threshold=threshold)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
