@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from boxmap.errors import FormatError
+from boxmap.geometry.rectangles import boxes_iou
 from boxmap.world.floorplan import Box, Door, Floorplan, Room
 from boxmap.world.formats import (
     FORMATS,
@@ -27,7 +28,6 @@ from boxmap.world.formats import (
     rplan_png,
     write_plan,
 )
-from boxmap.world.formats.common import boxes_iou
 from boxmap.world.grid import GridSpec
 from boxmap.world.raster import rasterize
 

@@ -153,7 +153,7 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
     # an L/T room is the two maximal rectangles of its shape: a whole, and b extended across the wall
     # and all of a (b's side lies strictly within a's, so that strip is free). Every edge of both then
     # lies on a wall, and the pair is a function of the room's shape alone, not of how it was built
-    # (the readers' decomposition, boxmap.world.formats.common.decompose_region, gives the same boxes)
+    # (the readers' decomposition, boxmap.geometry.rectangles.decompose_region, gives the same boxes)
     for a, b, side in merges:
         bb, ba = boxes[b], boxes[a]
         if side == "right":  # b lies right of a

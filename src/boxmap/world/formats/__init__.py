@@ -24,9 +24,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from boxmap.errors import FormatError
+from boxmap.geometry.rectangles import decompose_region
 from boxmap.world.floorplan import Floorplan
 from boxmap.world.formats import houseexpo, houseganpp, native, r2v, rplan_png
-from boxmap.world.formats.common import decompose_region, door_box, find_openings, load_json
+from boxmap.world.formats.common import load_json
+from boxmap.world.formats.openings import door_box, find_openings
 
 FORMATS: dict[str, dict] = {
     "native": {"extensions": (".json",), "read": native.read, "write": native.write},

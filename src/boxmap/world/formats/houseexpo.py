@@ -15,9 +15,10 @@ Reader (:func:`read`):
    border, half the opening's width; ``peak`` = a region's largest ``D``, half its inscribed width), or the
    opening is wider than ``max_door`` (an open-plan junction, not a door), or one region is smaller than
    ``min_room_area``. What remains separated by narrow openings are the rooms;
-3. each room's pixel region becomes a few overlapping boxes (:func:`~.common.decompose_region`); the
-   1-pixel border between two touching rooms becomes a door mask, and each connected piece of it a
-   square door box straddling the wall between the two rooms (:func:`~.common.door_box`);
+3. each room's pixel region becomes a few overlapping boxes
+   (:func:`~boxmap.geometry.rectangles.decompose_region`); the 1-pixel border between two touching rooms
+   becomes a door mask, and each connected piece of it a square door box straddling the wall between the
+   two rooms (:func:`~.openings.door_box`);
 4. categories: a room takes the name (lower-cased) of the ``room_category`` box with the highest IoU
    with its region when that IoU is at least 0.5, else ``"room"``.
 
@@ -44,8 +45,10 @@ import cv2
 import numpy as np
 
 from boxmap.errors import FormatError
+from boxmap.geometry.rectangles import iou
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import iou, load_json, numbers, plan_from_labels, require
+from boxmap.world.formats.common import load_json, numbers, require
+from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "houseexpo"
 DEFAULT_RESOLUTION = 0.05
@@ -90,6 +93,38 @@ def from_dict(
     max_boxes: int = 8,
     min_box: float = 0.3,
 ) -> Floorplan:
+    """A :class:`Floorplan` from a parsed HouseExpo dictionary: parse and validate the outline and the
+    category boxes, rasterise the free space, segment the rooms, then build (see the module docstring)."""
+    verts, cat_boxes = _parse(data, path)
+    res = float(resolution)
+    free_mask, origin = _free_space(path, verts, res)
+    regions = segment_rooms(
+        free_mask, res, merge_ratio=merge_ratio, max_door=max_door, min_room_area=min_room_area
+    )
+    labels, door, n_rooms = _rooms_and_doors(regions)
+    categories = _categories(labels, n_rooms, cat_boxes, free_mask, origin, res)
+    name = data.get("id", Path(str(path)).stem)
+    return plan_from_labels(
+        path,
+        labels,
+        categories,
+        door,
+        res,
+        origin,
+        source=FORMAT_NAME,
+        name=str(name),
+        free_mask=free_mask,
+        max_boxes=max_boxes,
+        min_box=min_box,
+        min_room_area=min_room_area,
+        min_door=0.3,
+        meta={"room_num": data.get("room_num")},
+    )
+
+
+def _parse(data, path):
+    """The outline ``float [N, 2]`` and the ``(category, box)`` pairs, both in metres with
+    ``boxmap_offset`` undone; :class:`FormatError` for a malformed dictionary."""
     if not isinstance(data, dict):
         raise FormatError(path, "top level must be a JSON object")
     raw = require(path, data, "verts", list)
@@ -112,9 +147,15 @@ def from_dict(
             cat_boxes.append(
                 (str(name).lower(), (x0 - offset[0], y0 - offset[1], x1 - offset[0], y1 - offset[1]))
             )
+    return verts, cat_boxes
 
-    # 1. free-space raster
-    res = float(resolution)
+
+def _free_space(path, verts: np.ndarray, res: float):
+    """The outline's free space ``bool [H, W]`` at ``res`` m/px (its largest 4-connected part) and the
+    raster's origin; :class:`FormatError` when too large or empty."""
+    # deferred: scikit-image is slow to import and only this reader needs it
+    from skimage.draw import polygon as draw_polygon
+
     margin = 3 * res
     ox = float(np.floor((verts[:, 0].min() - margin) / res) * res)
     oy = float(np.floor((verts[:, 1].min() - margin) / res) * res)
@@ -124,8 +165,6 @@ def from_dict(
         raise FormatError(path, f"outline too large to rasterise at {res} m/px ({rows} x {cols} px)")
     # pixel (i, j) is free when its centre ((j + 0.5) res, (i + 0.5) res) is inside the polygon (even-odd
     # rule, so zero-width bridges cancel); cv2.fillPoly would also fill pixels the outline only touches
-    from skimage.draw import polygon as draw_polygon
-
     free = np.zeros((rows, cols), dtype=np.uint8)
     rr, cc = draw_polygon((verts[:, 1] - oy) / res - 0.5, (verts[:, 0] - ox) / res - 0.5, free.shape)
     free[rr, cc] = 1
@@ -134,17 +173,16 @@ def from_dict(
     if n < 2:
         raise FormatError(path, "the 'verts' outline encloses no free space")
     big = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    free_mask = comp == big
+    return comp == big, (ox, oy)
 
-    # 2. rooms
-    regions = segment_rooms(
-        free_mask, res, merge_ratio=merge_ratio, max_door=max_door, min_room_area=min_room_area
-    )
+
+def _rooms_and_doors(regions: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Label image (``-1`` outside rooms), door mask and number of rooms: the border between touching rooms
+    (one pixel, on the lower/right side) becomes door pixels."""
     ids = [int(i) for i in np.unique(regions) if i > 0]
     labels = np.full(regions.shape, -1, dtype=np.int64)
     for k, i in enumerate(ids):
         labels[regions == i] = k
-    # 3. the border between touching rooms (one pixel, on the lower/right side) becomes door pixels
     door = np.zeros(labels.shape, dtype=bool)
     for a, b, sl_b in (
         (labels[:, :-1], labels[:, 1:], (slice(None), slice(1, None))),
@@ -153,9 +191,15 @@ def from_dict(
         touch = (a >= 0) & (b >= 0) & (a != b)
         door[sl_b] |= touch
     labels[door] = -1
-    # 4. categories
+    return labels, door, len(ids)
+
+
+def _categories(labels, n_rooms, cat_boxes, free_mask, origin, res) -> list[str]:
+    """Each room's category: the ``room_category`` box of highest IoU with its region if >= 0.5, else
+    ``"room"``."""
+    ox, oy = origin
     categories = []
-    for k in range(len(ids)):
+    for k in range(n_rooms):
         m = labels == k
         best, best_iou = "room", 0.5
         for name, (x0, y0, x1, y1) in cat_boxes:
@@ -167,24 +211,7 @@ def from_dict(
             if v > best_iou:
                 best, best_iou = name, v
         categories.append(best)
-
-    name = data.get("id", Path(str(path)).stem)
-    return plan_from_labels(
-        path,
-        labels,
-        categories,
-        door,
-        res,
-        (ox, oy),
-        source=FORMAT_NAME,
-        name=str(name),
-        free_mask=free_mask,
-        max_boxes=max_boxes,
-        min_box=min_box,
-        min_room_area=min_room_area,
-        min_door=0.3,
-        meta={"room_num": data.get("room_num")},
-    )
+    return categories
 
 
 def segment_rooms(

@@ -10,7 +10,7 @@ the room), filled inclusive of its boundary; a room without edges falls back to 
 room's bounding box, which for L-shaped rooms covers neighbours: hence the outlines). Larger rooms are
 painted first so that a smaller room nested in a larger one's box keeps its pixels. Interior doors (17)
 are thin boxes in the walls: their pixels, outside rooms, are the door mask for
-:func:`~.common.find_openings` and :func:`~.common.door_box`, as for the RPLAN PNG reader. Front doors
+:func:`~.openings.find_openings` and :func:`~.openings.door_box`, as for the RPLAN PNG reader. Front doors
 (15) lead outside and are kept in ``meta["front_doors"]``.
 
 Scale: as for RPLAN PNG, :data:`~.rplan_png.DEFAULT_PIXEL_SIZE` (18 m / 256 px) unless ``pixel_size`` is
@@ -26,7 +26,8 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import load_json, numbers, plan_from_labels, require
+from boxmap.world.formats.common import load_json, numbers, require
+from boxmap.world.formats.labels import plan_from_labels
 from boxmap.world.formats.rplan_png import DEFAULT_PIXEL_SIZE
 
 FORMAT_NAME = "houseganpp"
@@ -69,8 +70,35 @@ def from_dict(
     min_box: float = 0.3,
     min_room_area: float = 0.5,
 ) -> Floorplan:
+    """A :class:`Floorplan` from a parsed House-GAN++ dictionary: parse and validate the entries, paint the
+    rooms' masks and the door mask, then build (see the module docstring)."""
     if not pixel_size > 0:
         raise ValueError(f"pixel_size must be positive, got {pixel_size}")
+    types, boxes, outline = _parse(data, path)
+    rooms, size = _validate(path, types, boxes)
+    labels = _labels(rooms, boxes, outline, size)
+    categories = [ROOM_TYPES.get(types[k], "room") for k in rooms]
+    door, front = _doors(types, boxes, size, pixel_size)
+    name = Path(str(path)).stem
+    return plan_from_labels(
+        path,
+        labels,
+        categories,
+        door,
+        pixel_size,
+        (0.0, 0.0),
+        source=FORMAT_NAME,
+        name=name,
+        max_boxes=max_boxes,
+        min_box=min_box,
+        min_room_area=min_room_area,
+        meta={"pixel_size": pixel_size, "front_doors": front},
+    )
+
+
+def _parse(data, path):
+    """Room-type codes, boxes and each room's outline points (from its edges); :class:`FormatError` for
+    a malformed dictionary."""
     if not isinstance(data, dict):
         raise FormatError(path, "top level must be a JSON object")
     types = require(path, data, "room_type", list)
@@ -94,7 +122,12 @@ def from_dict(
         if not isinstance(owners, list) or not owners or not isinstance(owners[0], int):
             raise FormatError(path, f"'ed_rm' entry {k} must list room indices")
         outline.setdefault(owners[0], []).append((x0, y0))
+    return types, boxes, outline
 
+
+def _validate(path, types, boxes) -> tuple[list[int], int]:
+    """The entries that are rooms and the side of the pixel frame; :class:`FormatError` when there is no
+    room or a box lies outside the frame."""
     rooms = [k for k, t in enumerate(types) if t not in (FRONT_DOOR, INTERIOR_DOOR)]
     if not rooms:
         raise FormatError(path, "no rooms (every entry is a door)")
@@ -102,14 +135,19 @@ def from_dict(
     hi = max(max(b[2], b[3]) for b in boxes)
     if lo < 0 or hi >= 4 * SIZE:
         raise FormatError(path, f"box coordinates outside the pixel frame ({lo}..{hi})")
-    size = max(SIZE, int(np.ceil(hi)) + 2)
+    return rooms, max(SIZE, int(np.ceil(hi)) + 2)
 
-    def box_mask(b):
-        m = np.zeros((size, size), dtype=bool)
-        x0, y0, x1, y1 = (int(round(v)) for v in b)
-        m[y0 : y1 + 1, x0 : x1 + 1] = True
-        return m
 
+def _box_mask(b, size: int) -> np.ndarray:
+    """The pixels of an inclusive pixel box ``[x0, y0, x1, y1]``."""
+    m = np.zeros((size, size), dtype=bool)
+    x0, y0, x1, y1 = (int(round(v)) for v in b)
+    m[y0 : y1 + 1, x0 : x1 + 1] = True
+    return m
+
+
+def _labels(rooms, boxes, outline, size) -> np.ndarray:
+    """Label image of the rooms' masks (their outline polygon, else their box), larger rooms painted first."""
     masks = {}
     for k in rooms:
         poly = outline.get(k)
@@ -118,32 +156,22 @@ def from_dict(
             cv2.fillPoly(m, [np.round(poly).astype(np.int32)], 1)
             masks[k] = m.astype(bool)
         else:
-            masks[k] = box_mask(boxes[k])
+            masks[k] = _box_mask(boxes[k], size)
     labels = np.full((size, size), -1, dtype=np.int64)
     order = sorted(rooms, key=lambda k: -int(masks[k].sum()))
     for k in order:
         labels[masks[k]] = rooms.index(k)
-    categories = [ROOM_TYPES.get(types[k], "room") for k in rooms]
+    return labels
+
+
+def _doors(types, boxes, size, pixel_size):
+    """The interior doors' pixel mask and the front doors as boxes in metres."""
     door = np.zeros((size, size), dtype=bool)
     front = []
     for k, t in enumerate(types):
         if t == INTERIOR_DOOR:
-            door |= box_mask(boxes[k])
+            door |= _box_mask(boxes[k], size)
         elif t == FRONT_DOOR:
             x0, y0, x1, y1 = boxes[k]
             front.append([x0 * pixel_size, y0 * pixel_size, (x1 + 1) * pixel_size, (y1 + 1) * pixel_size])
-    name = Path(str(path)).stem
-    return plan_from_labels(
-        path,
-        labels,
-        categories,
-        door,
-        pixel_size,
-        (0.0, 0.0),
-        source=FORMAT_NAME,
-        name=name,
-        max_boxes=max_boxes,
-        min_box=min_box,
-        min_room_area=min_room_area,
-        meta={"pixel_size": pixel_size, "front_doors": front},
-    )
+    return door, front

@@ -18,8 +18,8 @@ Reader:
 4. each door segment, drawn a little thicker and kept where it covers wall, is the door mask: openings
    between the rooms on its two sides become square door boxes straddling the wall (doors to the
    outside are counted in ``meta["exterior_doors"]``);
-5. rooms as boxes (:func:`~.common.decompose_region`); rooms that no door reaches (pipe spaces,
-   closets drawn without doors) are dropped and listed in ``meta["dropped_rooms"]``.
+5. rooms as boxes (:func:`~boxmap.geometry.rectangles.decompose_region`); rooms that no door
+   reaches (pipe spaces, closets drawn without doors) are dropped and listed in ``meta["dropped_rooms"]``.
 
 World frame: ``x = x_px * pixel_size``, ``y = y_px * pixel_size`` (image rows grow downwards, like ours).
 """
@@ -27,6 +27,7 @@ World frame: ``x = x_px * pixel_size``, ``y = y_px * pixel_size`` (image rows gr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -34,7 +35,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import plan_from_labels
+from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "r2v"
 ICONS = frozenset(
@@ -43,9 +44,13 @@ ICONS = frozenset(
 """Categories that mark fixtures, not rooms."""
 DEFAULT_DOOR_WIDTH = 0.8
 """Metres taken for the median door when no ``pixel_size`` is given."""
+SHIFT = 4
+"""Fixed-point bits for sub-pixel line ends (cv2 drawing)."""
+Element = tuple[float, float, float, float, str]
+"""``(x1, y1, x2, y2, category)`` of one line of the file."""
 
 
-def parse(path) -> list[tuple[float, float, float, float, str]]:
+def parse(path) -> list[Element]:
     """The elements of an R2V file as ``(x1, y1, x2, y2, category)``; :class:`FormatError` if malformed."""
     p = Path(path)
     if not p.is_file():
@@ -87,86 +92,15 @@ def read(
     max_boxes: int = 8,
     min_box: float = 0.3,
 ) -> Floorplan:
-    """Read an R2V text file into a :class:`Floorplan` (see the module docstring)."""
-    elems = parse(path)
-    walls = [e for e in elems if e[4] == "wall"]
-    doors = [e for e in elems if e[4] == "door"]
-    labels_raw = [e for e in elems if e[4] not in ICONS and e[4] not in ("wall", "door")]
-    if not walls:
-        raise FormatError(path, "no wall lines")
-    door_len = [math.hypot(e[2] - e[0], e[3] - e[1]) for e in doors]
-    door_len = [v for v in door_len if v > 0]
-    if pixel_size is not None:
-        if not pixel_size > 0:
-            raise ValueError(f"pixel_size must be positive, got {pixel_size}")
-        scale, scale_from = float(pixel_size), "parameter"
-    elif door_len:
-        scale, scale_from = door_width / float(np.median(door_len)), "doors"
-    else:
-        raise FormatError(path, "no door lines to infer the scale from; pass pixel_size")
-
-    res = float(resolution)
-    pts = np.array([c for e in walls + doors for c in ((e[0], e[1]), (e[2], e[3]))]) * scale
-    margin = 1.0
-    ox = float(np.floor((pts[:, 0].min() - margin) / res) * res)
-    oy = float(np.floor((pts[:, 1].min() - margin) / res) * res)
-    cols = int(np.ceil((pts[:, 0].max() + margin - ox) / res))
-    rows = int(np.ceil((pts[:, 1].max() + margin - oy) / res))
-    if rows * cols > 4e7:
-        raise FormatError(path, f"plan too large to rasterise ({rows} x {cols} px at {res} m/px)")
-    shift = 4  # fixed-point bits for sub-pixel line ends
-
-    def to_px(x, y):
-        u = ((x * scale - ox) / res - 0.5) * (1 << shift)
-        v = ((y * scale - oy) / res - 0.5) * (1 << shift)
-        return int(round(u)), int(round(v))
-
-    thick = max(1, int(round(wall_thickness / res)))
-    wall = np.zeros((rows, cols), dtype=np.uint8)
-    for x1, y1, x2, y2, _ in walls + doors:
-        cv2.line(wall, to_px(x1, y1), to_px(x2, y2), 1, thick, cv2.LINE_8, shift)
-    # door pixels: the segment widened across (to cover the wall) but not lengthened (no line caps)
-    door_px = np.zeros((rows, cols), dtype=np.uint8)
-    half = (thick + 2) / 2 * res / scale
-    for x1, y1, x2, y2, _ in doors:
-        length = math.hypot(x2 - x1, y2 - y1)
-        if length == 0:
-            continue
-        nx, ny = -(y2 - y1) / length * half, (x2 - x1) / length * half
-        quad = [
-            to_px(x1 + nx, y1 + ny),
-            to_px(x2 + nx, y2 + ny),
-            to_px(x2 - nx, y2 - ny),
-            to_px(x1 - nx, y1 - ny),
-        ]
-        cv2.fillConvexPoly(door_px, np.array(quad, dtype=np.int32), 1, cv2.LINE_8, shift)
-    door_mask = (door_px > 0) & (wall > 0)
-
-    n, comp, stats, _ = cv2.connectedComponentsWithStats((wall == 0).astype(np.uint8), connectivity=4)
-    border = set(np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]])).tolist())
-    min_px = min_room_area / res**2
-    region_ids = [k for k in range(1, n) if k not in border and stats[k, cv2.CC_STAT_AREA] >= min_px]
-    labels = np.full((rows, cols), -1, dtype=np.int64)
-    for k, cid in enumerate(region_ids):
-        labels[comp == cid] = k
-    votes: list[dict[str, int]] = [{} for _ in region_ids]
-    for x1, y1, x2, y2, cat in labels_raw:
-        c0, r0 = (int(v) >> shift for v in to_px(min(x1, x2), min(y1, y2)))
-        c1, r1 = (int(v) >> shift for v in to_px(max(x1, x2), max(y1, y2)))
-        patch = labels[max(r0, 0) : max(r1 + 1, 0), max(c0, 0) : max(c1 + 1, 0)]
-        inside = patch[patch >= 0]
-        if inside.size:
-            k = int(np.bincount(inside).argmax())
-            votes[k][cat] = votes[k].get(cat, 0) + 1
-    categories = [max(v, key=lambda c: v[c]) if v else "room" for v in votes]
-
-    # doors with a room on one side only lead outside
-    exterior = 0
-    n_d, comp_d = cv2.connectedComponents(door_mask.astype(np.uint8), connectivity=8)
-    for k in range(1, n_d):
-        m = cv2.dilate((comp_d == k).astype(np.uint8), np.ones((3 + 2 * thick,) * 2, np.uint8)) > 0
-        if len(np.unique(labels[m & (labels >= 0)])) == 1:
-            exterior += 1
+    """Read an R2V text file into a :class:`Floorplan`: parse, validate (walls, scale, size), rasterise,
+    then build (see the module docstring)."""
+    walls, doors, room_labels = _split(path, parse(path))
+    scale, scale_from, door_len = _scale(path, doors, pixel_size, door_width)
+    frame = _frame(path, walls + doors, scale, float(resolution))
+    thick = max(1, int(round(wall_thickness / frame.res)))
+    wall, door_mask = _draw(frame, walls, doors, thick)
+    labels, n_rooms = _rooms(wall, frame.res, min_room_area)
+    categories = _categories(frame, labels, n_rooms, room_labels)
     p = Path(str(path))
     name = f"{p.parent.name}_{p.stem}" if p.parent.name else p.stem
     return plan_from_labels(
@@ -174,8 +108,8 @@ def read(
         labels,
         categories,
         door_mask,
-        res,
-        (ox, oy),
+        frame.res,
+        (frame.ox, frame.oy),
         source=FORMAT_NAME,
         name=name,
         free_mask=(labels >= 0) | door_mask,
@@ -185,7 +119,116 @@ def read(
         meta={
             "pixel_size": scale,
             "scale_from": scale_from,
-            "exterior_doors": exterior,
+            "exterior_doors": _exterior_doors(door_mask, labels, thick),
             "median_door_px": float(np.median(door_len)) if door_len else None,
         },
     )
+
+
+def _split(path, elems: list[Element]) -> tuple[list[Element], list[Element], list[Element]]:
+    """Wall lines, door lines and room-type lines (icons left out); :class:`FormatError` without walls."""
+    walls = [e for e in elems if e[4] == "wall"]
+    doors = [e for e in elems if e[4] == "door"]
+    room_labels = [e for e in elems if e[4] not in ICONS and e[4] not in ("wall", "door")]
+    if not walls:
+        raise FormatError(path, "no wall lines")
+    return walls, doors, room_labels
+
+
+def _scale(path, doors: list[Element], pixel_size: float | None, door_width: float):
+    """Metres per source pixel, where it came from (``"parameter"`` or ``"doors"``), the door lengths."""
+    door_len = [math.hypot(e[2] - e[0], e[3] - e[1]) for e in doors]
+    door_len = [v for v in door_len if v > 0]
+    if pixel_size is not None:
+        if not pixel_size > 0:
+            raise ValueError(f"pixel_size must be positive, got {pixel_size}")
+        return float(pixel_size), "parameter", door_len
+    if door_len:
+        return door_width / float(np.median(door_len)), "doors", door_len
+    raise FormatError(path, "no door lines to infer the scale from; pass pixel_size")
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """The raster the lines are drawn into: source pixels -> metres (``scale``), origin, size."""
+
+    scale: float
+    res: float
+    ox: float
+    oy: float
+    rows: int
+    cols: int
+
+    def px(self, x: float, y: float) -> tuple[int, int]:
+        """Fixed-point (``SHIFT`` bits) raster coordinates of the source point ``(x, y)``."""
+        u = ((x * self.scale - self.ox) / self.res - 0.5) * (1 << SHIFT)
+        v = ((y * self.scale - self.oy) / self.res - 0.5) * (1 << SHIFT)
+        return int(round(u)), int(round(v))
+
+
+def _frame(path, lines: list[Element], scale: float, res: float, margin: float = 1.0) -> _Frame:
+    """A raster covering every line with ``margin`` metres; :class:`FormatError` when too large."""
+    pts = np.array([c for e in lines for c in ((e[0], e[1]), (e[2], e[3]))]) * scale
+    ox = float(np.floor((pts[:, 0].min() - margin) / res) * res)
+    oy = float(np.floor((pts[:, 1].min() - margin) / res) * res)
+    cols = int(np.ceil((pts[:, 0].max() + margin - ox) / res))
+    rows = int(np.ceil((pts[:, 1].max() + margin - oy) / res))
+    if rows * cols > 4e7:
+        raise FormatError(path, f"plan too large to rasterise ({rows} x {cols} px at {res} m/px)")
+    return _Frame(scale, res, ox, oy, rows, cols)
+
+
+def _draw(frame: _Frame, walls: list[Element], doors: list[Element], thick: int):
+    """The wall raster (walls and doors drawn ``thick`` px) and the door mask (door pixels on walls)."""
+    px = frame.px
+    wall = np.zeros((frame.rows, frame.cols), dtype=np.uint8)
+    for x1, y1, x2, y2, _ in walls + doors:
+        cv2.line(wall, px(x1, y1), px(x2, y2), 1, thick, cv2.LINE_8, SHIFT)
+    # door pixels: the segment widened across (to cover the wall) but not lengthened (no line caps)
+    door_px = np.zeros((frame.rows, frame.cols), dtype=np.uint8)
+    half = (thick + 2) / 2 * frame.res / frame.scale
+    for x1, y1, x2, y2, _ in doors:
+        length = math.hypot(x2 - x1, y2 - y1)
+        if length == 0:
+            continue
+        nx, ny = -(y2 - y1) / length * half, (x2 - x1) / length * half
+        quad = [px(x1 + nx, y1 + ny), px(x2 + nx, y2 + ny), px(x2 - nx, y2 - ny), px(x1 - nx, y1 - ny)]
+        cv2.fillConvexPoly(door_px, np.array(quad, dtype=np.int32), 1, cv2.LINE_8, SHIFT)
+    return wall, (door_px > 0) & (wall > 0)
+
+
+def _rooms(wall: np.ndarray, res: float, min_room_area: float) -> tuple[np.ndarray, int]:
+    """Label image and count of the regions the walls enclose (off the border, at least ``min_room_area``)."""
+    n, comp, stats, _ = cv2.connectedComponentsWithStats((wall == 0).astype(np.uint8), connectivity=4)
+    border = set(np.unique(np.concatenate([comp[0], comp[-1], comp[:, 0], comp[:, -1]])).tolist())
+    min_px = min_room_area / res**2
+    region_ids = [k for k in range(1, n) if k not in border and stats[k, cv2.CC_STAT_AREA] >= min_px]
+    labels = np.full(wall.shape, -1, dtype=np.int64)
+    for k, cid in enumerate(region_ids):
+        labels[comp == cid] = k
+    return labels, len(region_ids)
+
+
+def _categories(frame: _Frame, labels: np.ndarray, n_rooms: int, room_labels: list[Element]) -> list[str]:
+    """Each room's most common room-type label among the label boxes that fall in it (``"room"`` if none)."""
+    votes: list[dict[str, int]] = [{} for _ in range(n_rooms)]
+    for x1, y1, x2, y2, cat in room_labels:
+        c0, r0 = (int(v) >> SHIFT for v in frame.px(min(x1, x2), min(y1, y2)))
+        c1, r1 = (int(v) >> SHIFT for v in frame.px(max(x1, x2), max(y1, y2)))
+        patch = labels[max(r0, 0) : max(r1 + 1, 0), max(c0, 0) : max(c1 + 1, 0)]
+        inside = patch[patch >= 0]
+        if inside.size:
+            k = int(np.bincount(inside).argmax())
+            votes[k][cat] = votes[k].get(cat, 0) + 1
+    return [max(v, key=lambda c: v[c]) if v else "room" for v in votes]
+
+
+def _exterior_doors(door_mask: np.ndarray, labels: np.ndarray, thick: int) -> int:
+    """Door pieces with a room on one side only: they lead outside."""
+    exterior = 0
+    n_d, comp_d = cv2.connectedComponents(door_mask.astype(np.uint8), connectivity=8)
+    for k in range(1, n_d):
+        m = cv2.dilate((comp_d == k).astype(np.uint8), np.ones((3 + 2 * thick,) * 2, np.uint8)) > 0
+        if len(np.unique(labels[m & (labels >= 0)])) == 1:
+            exterior += 1
+    return exterior

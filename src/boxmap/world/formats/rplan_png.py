@@ -6,10 +6,10 @@ door, 16 interior wall, 17 interior door); B = room instance id (1, 2, ...; 0 fo
 A = inside mask.
 
 Reader: each instance id (over room-category pixels) is a room, its category the most common G value of
-its pixels; its pixel region becomes overlapping boxes (:func:`~.common.decompose_region`). Interior
-door pixels (G = 17) that have a room on either side across a wall become openings
-(:func:`~.common.find_openings`; a door pixel region touching three rooms is split by room pair) and
-each a square door box straddling the wall (:func:`~.common.door_box`). Front-door pixels (G = 15) lead
+its pixels; its pixel region becomes overlapping boxes (:func:`~boxmap.geometry.rectangles.decompose_region`).
+Interior door pixels (G = 17) that have a room on either side across a wall become openings
+(:func:`~.openings.find_openings`; a door pixel region touching three rooms is split by room pair) and
+each a square door box straddling the wall (:func:`~.openings.door_box`). Front-door pixels (G = 15) lead
 outside: they are kept as boxes in ``meta["front_doors"]``.
 
 Scale: RPLAN stores none; by default a plan is taken to be 18 m across its 256 px
@@ -26,7 +26,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import plan_from_labels
+from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "rplan-png"
 DEFAULT_PIXEL_SIZE = 18.0 / 256.0
