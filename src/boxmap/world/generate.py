@@ -93,16 +93,46 @@ def generate(seed: int, n_rooms: int = 5, config: GeneratorConfig | None = None,
 
 # --- internals: everything in integer pixels -------------------------------------------------------------
 def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
-    res = cfg.resolution
+    """One attempt, the module docstring's steps in order: footprint and leaves, an optional notch, merged
+    L/T rooms, walls, doors. ``(rooms, doors, wall_px)`` in pixels, or ``None`` when a step fails."""
     wall = int(rng.choice(cfg.wall_px))
-    min_px = math.ceil(cfg.min_room / res) + wall
-    max_px = math.floor(cfg.max_room / res)
-    ext_px = math.floor(cfg.max_extent / res)
     n = cfg.n_rooms
     n_merge = int(rng.binomial(n, cfg.p_multibox))
     n_notch = int(rng.random() < cfg.p_notch) if n >= 3 else 0
-    n_leaves = n + n_merge + n_notch
+    footprint = _footprint(rng, cfg, wall, n + n_merge + n_notch)
+    if footprint is None:
+        return None
+    w, h, leaves = footprint
+    if n_notch:
+        leaves = _drop_corner(rng, leaves, w, h)
+        if leaves is None:
+            return None
+    groups, merges = _merge(rng, leaves, n_merge)
+    if len(groups) != n:
+        return None
+    boxes = _cut_walls(leaves, merges, w, h, wall)
+    s = _door_side(rng, cfg, wall)
+    if s is None:
+        return None
+    room_of = {leaf: r for r, g in enumerate(groups) for leaf in g}
+    best = _door_walls(leaves, boxes, room_of, s)
+    edges = list(best)
+    if len(groups) > 1 and not _connected(len(groups), edges):
+        return None
+    chosen = _random_spanning_tree(rng, len(groups), edges)
+    chosen |= {e for e in edges if e not in chosen and rng.random() < cfg.p_loop}
+    doors = _place_doors(rng, best, chosen, s, wall)
+    rooms = [([tuple(boxes[leaf]) for leaf in g], "") for g in groups]
+    return _name_rooms(rooms, cfg.resolution), doors, wall
 
+
+def _footprint(rng, cfg: GeneratorConfig, wall: int, n_leaves: int):
+    """A footprint ``w x h`` px whose area suits ``n_leaves``, split into leaves of the allowed sizes:
+    ``(w, h, leaves)``, or ``None``."""
+    res = cfg.resolution
+    min_px = math.ceil(cfg.min_room / res) + wall
+    max_px = math.floor(cfg.max_room / res)
+    ext_px = math.floor(cfg.max_extent / res)
     area = n_leaves * rng.uniform(*cfg.room_area) / res**2
     aspect = rng.uniform(0.7, 1.45)
     w = int(round(min(math.sqrt(area * aspect), ext_px)))
@@ -112,19 +142,24 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
     leaves = _split(rng, [(0, 0, w, h)], n_leaves, min_px, max_px)
     if leaves is None or any(max(r[2] - r[0], r[3] - r[1]) > max_px for r in leaves):
         return None
+    return w, h, leaves
 
-    if n_notch:
-        corners = [i for i, r in enumerate(leaves) if (r[0] == 0 or r[2] == w) and (r[1] == 0 or r[3] == h)]
-        rng.shuffle(corners)
-        for i in corners:
-            rest = leaves[:i] + leaves[i + 1 :]
-            if _connected(len(rest), _touching(rest)):
-                leaves = rest
-                break
-        else:
-            return None
 
-    # merge pairs into L/T rooms: b's touching side lies within a's
+def _drop_corner(rng, leaves, w: int, h: int):
+    """The leaves without one random corner leaf whose removal keeps them connected (an L-shaped
+    outline), or ``None`` when no corner can go."""
+    corners = [i for i, r in enumerate(leaves) if (r[0] == 0 or r[2] == w) and (r[1] == 0 or r[3] == h)]
+    rng.shuffle(corners)
+    for i in corners:
+        rest = leaves[:i] + leaves[i + 1 :]
+        if _connected(len(rest), _touching(rest)):
+            return rest
+    return None
+
+
+def _merge(rng, leaves, n_merge: int):
+    """Up to ``n_merge`` random pairs of leaves merged into L/T rooms (b's touching side lies within a's):
+    the rooms as groups of leaves, and the merges ``(a, b, side)``."""
     groups = [[i] for i in range(len(leaves))]
     owner = list(range(len(leaves)))
     pairs = [(a, b, side) for a, b, side in _containment_pairs(leaves)]
@@ -143,17 +178,19 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
         owner[b] = ga
         merges.append((a, b, side))
         merged += 1
-    groups = [g for g in groups if g]
-    if len(groups) != n:
-        return None
-    room_of = {leaf: r for r, g in enumerate(groups) for leaf in g}
+    return [g for g in groups if g], merges
 
-    # cut walls: shrink right/bottom sides that are interior to the footprint
+
+def _cut_walls(leaves, merges, w: int, h: int, wall: int) -> list[list[int]]:
+    """The leaves' boxes with walls cut (right/bottom sides interior to the footprint shrunk by ``wall``),
+    the second box of each L/T room extended across the wall and all of the first.
+
+    An L/T room is the two maximal rectangles of its shape: a whole, and b extended across the wall and
+    all of a (b's side lies strictly within a's, so that strip is free). Every edge of both then lies on a
+    wall, and the pair is a function of the room's shape alone, not of how it was built (the readers'
+    decomposition, :func:`boxmap.geometry.rectangles.decompose_region`, gives the same boxes).
+    """
     boxes = [[x0, y0, x1 - wall if x1 < w else x1, y1 - wall if y1 < h else y1] for x0, y0, x1, y1 in leaves]
-    # an L/T room is the two maximal rectangles of its shape: a whole, and b extended across the wall
-    # and all of a (b's side lies strictly within a's, so that strip is free). Every edge of both then
-    # lies on a wall, and the pair is a function of the room's shape alone, not of how it was built
-    # (the readers' decomposition, boxmap.geometry.rectangles.decompose_region, gives the same boxes)
     for a, b, side in merges:
         bb, ba = boxes[b], boxes[a]
         if side == "right":  # b lies right of a
@@ -164,15 +201,24 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
             bb[1] = ba[1]
         else:  # above
             bb[3] = ba[3]
+    return boxes
 
-    # door candidates: for each pair of rooms, the facing leaf pair with the longest usable wall
+
+def _door_side(rng, cfg: GeneratorConfig, wall: int) -> int | None:
+    """A random door side in pixels within ``cfg.door`` that spans the wall symmetrically, or ``None``."""
+    res = cfg.resolution
     door_px = [
         s for s in range(math.ceil(cfg.door[0] / res - 1e-9), math.floor(cfg.door[1] / res + 1e-9) + 1)
     ]
     door_px = [s for s in door_px if (s - wall) % 2 == 0 and s > wall]
     if not door_px:
         return None
-    s = int(rng.choice(door_px))
+    return int(rng.choice(door_px))
+
+
+def _door_walls(leaves, boxes, room_of, s: int) -> dict[tuple[int, int], tuple[int, tuple]]:
+    """Door candidates: for each pair of rooms, the facing leaf pair with the longest usable wall,
+    ``(span, (axis, lo, hi, pos))``; walls shorter than the door ``s`` are left out."""
     best: dict[tuple[int, int], tuple[int, tuple]] = {}
     for i, j, axis, lo, hi, pos in _touching(leaves, with_segments=True):
         ri, rj = room_of[i], room_of[j]
@@ -190,13 +236,11 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
         key = (min(ri, rj), max(ri, rj))
         if key not in best or span > best[key][0]:
             best[key] = (span, (axis, lo + 1, hi - 1, pos))
-    n_rooms = len(groups)
-    edges = list(best)
-    if n_rooms > 1 and not _connected(n_rooms, edges):
-        return None
-    chosen = _random_spanning_tree(rng, n_rooms, edges)
-    chosen |= {e for e in edges if e not in chosen and rng.random() < cfg.p_loop}
+    return best
 
+
+def _place_doors(rng, best, chosen, s: int, wall: int):
+    """Door squares of side ``s`` at random places along the chosen walls: ``[(box, (room_a, room_b))]``."""
     a = (s - wall) // 2
     doors = []
     for key in sorted(chosen):
@@ -206,10 +250,7 @@ def _try_generate(rng: np.random.Generator, cfg: GeneratorConfig):
         across = (pos - wall - a, pos + a)
         box = (across[0], c0, across[1], c0 + s) if axis == "x" else (c0, across[0], c0 + s, across[1])
         doors.append((box, key))
-
-    rooms = [([tuple(boxes[leaf]) for leaf in g], "") for g in groups]
-    rooms = _name_rooms(rooms, res)
-    return rooms, doors, wall
+    return doors
 
 
 def _split(rng, rects, target, min_px, max_px):
