@@ -1,4 +1,4 @@
-"""A* and Dijkstra on occupancy grids (8-connected, numba, array-based binary heap).
+"""A* and Dijkstra on occupancy grids (8-connected; the numba kernel is :mod:`boxmap.pathing.search`).
 
 Frame convention (:mod:`boxmap.world.grid`): cells are ``(row, col)``; occupancy codes are
 ``UNKNOWN = 0``, ``FREE = 1``, ``OCCUPIED = 2`` (``uint8``).
@@ -40,12 +40,13 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import cv2
-import numba as nb
 import numpy as np
 
+from boxmap.pathing.search import DC, DR, SQRT2, STEP, astar_core, offsets, padded, search
+from boxmap.pathing.search import DC as _DC  # noqa: F401 - moved
+from boxmap.pathing.search import DR as _DR  # noqa: F401 - moved
+from boxmap.pathing.search import STEP as _STEP  # noqa: F401 - moved
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
-
-SQRT2: float = math.sqrt(2.0)
 
 __all__ = [
     "Path",
@@ -89,206 +90,10 @@ class Path:
 
 
 # --------------------------------------------------------------------------------------------------------
-# numba core
-# --------------------------------------------------------------------------------------------------------
-_DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
-_DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
-_STEP = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2], dtype=np.float64)
-
-
-@nb.njit(cache=True, inline="always")
-def _before(fa, ha, fb, hb):
-    return fa < fb or (fa == fb and ha < hb)
-
-
-@nb.njit(cache=True)
-def _sift_up(hf, hh, hn, pos, i, f, h, node):
-    while i > 0:
-        p = (i - 1) >> 1
-        if _before(f, h, hf[p], hh[p]):
-            hf[i] = hf[p]
-            hh[i] = hh[p]
-            q = hn[p]
-            hn[i] = q
-            pos[q] = i
-            i = p
-        else:
-            break
-    hf[i] = f
-    hh[i] = h
-    hn[i] = node
-    pos[node] = i
-
-
-@nb.njit(cache=True)
-def _sift_down(hf, hh, hn, pos, size, i, f, h, node):
-    while True:
-        child = 2 * i + 1
-        if child >= size:
-            break
-        right = child + 1
-        if right < size and _before(hf[right], hh[right], hf[child], hh[child]):
-            child = right
-        if _before(hf[child], hh[child], f, h):
-            hf[i] = hf[child]
-            hh[i] = hh[child]
-            q = hn[child]
-            hn[i] = q
-            pos[q] = i
-            i = child
-        else:
-            break
-    hf[i] = f
-    hh[i] = h
-    hn[i] = node
-    pos[node] = i
-
-
-@nb.njit(cache=True)
-def _search(fmask, Wp, s, goal, cost, use_cost, hscale, off_arr, dr_arr, dc_arr, step_arr):
-    """A* on a padded flat mask from ``s`` to ``goal``; Dijkstra over the whole mask when ``goal < 0``.
-
-    ``fmask`` is the traversability mask padded with a ring of False cells and flattened (row length
-    ``Wp``), so neighbours need no bounds checks; ``cost`` is the cost map padded the same way (unused
-    unless ``use_cost``). Decrease-key binary heap ordered by ``f = g + h``, ties broken by smaller ``h``.
-    Returns ``(g, parent, found)`` as flat padded arrays; ``fmask[s]`` must be True.
-    """
-    n = fmask.shape[0]
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    state = np.zeros(n, dtype=np.uint8)  # 0 new, 1 open, 2 closed
-    pos = np.empty(n, dtype=np.int64)
-    hf = np.empty(n, dtype=np.float64)
-    hh = np.empty(n, dtype=np.float64)
-    hn = np.empty(n, dtype=np.int64)
-    has_goal = goal >= 0
-    gr = goal // Wp
-    gc = goal - gr * Wp
-    k1 = SQRT2 - 1.0
-
-    g[s] = 0.0
-    h0 = 0.0
-    if has_goal:
-        sr = s // Wp
-        ar = abs(sr - gr)
-        ac = abs(s - sr * Wp - gc)
-        h0 = hscale * (max(ar, ac) + k1 * min(ar, ac))
-    hf[0] = h0
-    hh[0] = h0
-    hn[0] = s
-    pos[s] = 0
-    state[s] = 1
-    size = 1
-    found = False
-
-    while size > 0:
-        u = hn[0]
-        size -= 1
-        if size > 0:
-            _sift_down(hf, hh, hn, pos, size, 0, hf[size], hh[size], hn[size])
-        state[u] = 2
-        if u == goal:
-            found = True
-            break
-        gu = g[u]
-        if has_goal:
-            ur = u // Wp
-            uc = u - ur * Wp
-        else:
-            ur = 0
-            uc = 0
-        ortho0 = fmask[u + off_arr[0]]
-        ortho1 = fmask[u + off_arr[1]]
-        ortho2 = fmask[u + off_arr[2]]
-        ortho3 = fmask[u + off_arr[3]]
-        for k in range(8):
-            v = u + off_arr[k]
-            if k < 4:
-                if not fmask[v]:
-                    continue
-            else:
-                # diagonal (offsets 4..7 = up-left, up-right, down-left, down-right): no corner cutting
-                if not fmask[v]:
-                    continue
-                vert = ortho0 if k < 6 else ortho1
-                horz = ortho2 if (k == 4 or k == 6) else ortho3
-                if not (vert and horz):
-                    continue
-            st = state[v]
-            if st == 2:
-                continue
-            if use_cost:
-                w = step_arr[k] * 0.5 * (cost[u] + cost[v])
-            else:
-                w = step_arr[k]
-            gv = gu + w
-            if gv < g[v]:
-                g[v] = gv
-                parent[v] = u
-                if st == 0:
-                    hv = 0.0
-                    if has_goal:
-                        ar = abs(ur + dr_arr[k] - gr)
-                        ac = abs(uc + dc_arr[k] - gc)
-                        hv = hscale * (max(ar, ac) + k1 * min(ar, ac))
-                    state[v] = 1
-                    size += 1
-                    _sift_up(hf, hh, hn, pos, size - 1, gv + hv, hv, v)
-                else:
-                    i = pos[v]
-                    hv = hh[i]
-                    _sift_up(hf, hh, hn, pos, i, gv + hv, hv, v)
-    return g, parent, found
-
-
-@nb.njit(cache=True)
-def _trace(parent, goal, Wp):
-    n = 0
-    v = goal
-    while v >= 0:
-        n += 1
-        v = parent[v]
-    out = np.empty((n, 2), dtype=np.int64)
-    v = goal
-    i = n - 1
-    while v >= 0:
-        r = v // Wp
-        out[i, 0] = r - 1
-        out[i, 1] = v - r * Wp - 1
-        i -= 1
-        v = parent[v]
-    return out
-
-
-@nb.njit(cache=True)
-def _astar_core(fmask, Wp, s, goal, cost, use_cost, hscale, off_arr, dr_arr, dc_arr, step_arr):
-    g, parent, found = _search(fmask, Wp, s, goal, cost, use_cost, hscale, off_arr, dr_arr, dc_arr, step_arr)
-    if not found:
-        return np.empty((0, 2), dtype=np.int64), np.inf
-    return _trace(parent, goal, Wp), g[goal]
-
-
-def _offsets(Wp: int) -> np.ndarray:
-    return (_DR * Wp + _DC).astype(np.int64)
-
-
-def _padded(mask: np.ndarray, cm: np.ndarray | None):
-    H, W = mask.shape
-    fm = np.zeros((H + 2, W + 2), dtype=np.bool_)
-    fm[1:-1, 1:-1] = mask
-    if cm is None:
-        cost = np.ones(1, dtype=np.float64)
-    else:
-        cost = np.ones((H + 2, W + 2), dtype=np.float64)
-        cost[1:-1, 1:-1] = cm
-        cost = cost.ravel()
-    return fm.ravel(), W + 2, cost
-
-
-# --------------------------------------------------------------------------------------------------------
 # input checks
 # --------------------------------------------------------------------------------------------------------
-def _as_occupancy(occupancy) -> np.ndarray:
+def occupancy_codes(occupancy) -> np.ndarray:
+    """``occupancy`` as a ``uint8 [H, W]`` grid of codes; :class:`ValueError` for another shape or code."""
     occ = np.asarray(occupancy)
     if occ.ndim != 2:
         raise ValueError(f"occupancy must be a 2-D grid, got shape {occ.shape}")
@@ -312,7 +117,8 @@ def _as_mask(mask) -> np.ndarray:
     return np.ascontiguousarray(m)
 
 
-def _cell(rc, shape, what: str) -> tuple[int, int]:
+def grid_cell(rc, shape, what: str) -> tuple[int, int]:
+    """``rc`` as an integer ``(row, col)`` inside ``shape``; :class:`ValueError` naming ``what`` otherwise."""
     try:
         seq = tuple(rc)
     except TypeError:
@@ -370,7 +176,7 @@ def inflate(occupancy, inflation_px: float) -> np.ndarray:
     Computed with :func:`cv2.dilate` and the disk of :func:`disk_kernel`; outside the grid counts as not
     occupied. ``inflation_px = 0`` gives ``occupancy == OCCUPIED``.
     """
-    occ = _as_occupancy(occupancy)
+    occ = occupancy_codes(occupancy)
     occupied = (occ == OCCUPIED).astype(np.uint8)
     kernel = disk_kernel(inflation_px)
     if kernel.shape[0] == 1:
@@ -393,7 +199,7 @@ def traversable_mask(
     within ``inflation_px`` of it are traversable again (how :func:`astar` lets a robot leave, or reach a
     goal inside, an inflated zone). ``OCCUPIED`` cells are never traversable.
     """
-    occ = _as_occupancy(occupancy)
+    occ = occupancy_codes(occupancy)
     mask = occ == FREE
     if unknown_traversable:
         mask |= occ == UNKNOWN
@@ -406,7 +212,7 @@ def traversable_mask(
         k = kernel.shape[0] // 2
         H, W = occ.shape
         for rc in release_rc:
-            r, c = _cell(rc, occ.shape, "release")
+            r, c = grid_cell(rc, occ.shape, "release")
             r0, r1 = max(r - k, 0), min(r + k + 1, H)
             c0, c1 = max(c - k, 0), min(c + k + 1, W)
             release[r0:r1, c0:c1] |= kernel[r0 - r + k : r1 - r + k, c0 - c + k : c1 - c + k]
@@ -440,13 +246,13 @@ def astar_mask(mask, start_rc, goal_rc, *, cost_map=None) -> Path | None:
         traversable or the goal cannot be reached.
     """
     m = _as_mask(mask)
-    s = _cell(start_rc, m.shape, "start")
-    t = _cell(goal_rc, m.shape, "goal")
+    s = grid_cell(start_rc, m.shape, "start")
+    t = grid_cell(goal_rc, m.shape, "goal")
     m, cm, hscale = _cost_setup(m, cost_map)
     if not (m[s] and m[t]):
         return None
-    fm, Wp, cost = _padded(m, cm)
-    cells, c = _astar_core(
+    fm, Wp, cost = padded(m, cm)
+    cells, c = astar_core(
         fm,
         Wp,
         (s[0] + 1) * Wp + s[1] + 1,
@@ -454,10 +260,10 @@ def astar_mask(mask, start_rc, goal_rc, *, cost_map=None) -> Path | None:
         cost,
         cm is not None,
         hscale,
-        _offsets(Wp),
-        _DR,
-        _DC,
-        _STEP,
+        offsets(Wp),
+        DR,
+        DC,
+        STEP,
     )
     if cells.shape[0] == 0:
         return None
@@ -470,13 +276,13 @@ def dijkstra_costs(mask, start_rc, *, cost_map=None) -> np.ndarray:
     Same moves and costs as :func:`astar_mask`. A start that is not traversable gives all ``np.inf``.
     """
     m = _as_mask(mask)
-    s = _cell(start_rc, m.shape, "start")
+    s = grid_cell(start_rc, m.shape, "start")
     m, cm, _ = _cost_setup(m, cost_map)
     if not m[s]:
         return np.full(m.shape, np.inf)
-    fm, Wp, cost = _padded(m, cm)
-    g, _, _ = _search(
-        fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, cm is not None, 0.0, _offsets(Wp), _DR, _DC, _STEP
+    fm, Wp, cost = padded(m, cm)
+    g, _, _ = search(
+        fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, cm is not None, 0.0, offsets(Wp), DR, DC, STEP
     )
     return g.reshape(m.shape[0] + 2, Wp)[1:-1, 1:-1].copy()
 
@@ -504,9 +310,9 @@ def astar(
     Returns:
         :class:`Path` or ``None`` (start/goal ``OCCUPIED``, goal not traversable, or unreachable).
     """
-    occ = _as_occupancy(occupancy)
-    s = _cell(start_rc, occ.shape, "start")
-    t = _cell(goal_rc, occ.shape, "goal")
+    occ = occupancy_codes(occupancy)
+    s = grid_cell(start_rc, occ.shape, "start")
+    t = grid_cell(goal_rc, occ.shape, "goal")
     if occ[s] == OCCUPIED or occ[t] == OCCUPIED:
         return None
     mask = traversable_mask(

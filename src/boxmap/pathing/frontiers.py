@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from boxmap.pathing.astar import _as_occupancy, _cell
+from boxmap.pathing.astar import grid_cell, occupancy_codes
 from boxmap.world.grid import FREE, UNKNOWN
 
 DEFAULT_SENSOR_RADIUS_PX: float = 64.0
@@ -55,7 +55,7 @@ class Frontier:
 
 def frontier_cells(occupancy) -> np.ndarray:
     """``bool [H, W]``: ``FREE`` cells with at least one ``UNKNOWN`` 4-neighbour."""
-    occ = _as_occupancy(occupancy)
+    occ = occupancy_codes(occupancy)
     unk = occ == UNKNOWN
     near = np.zeros_like(unk)
     near[1:, :] |= unk[:-1, :]
@@ -132,14 +132,14 @@ def information_gain(occupancy, points_rc, radius_px: float = DEFAULT_SENSOR_RAD
     Returns:
         ``int64 [K]``.
     """
-    occ = _as_occupancy(occupancy)
+    occ = occupancy_codes(occupancy)
     if not (radius_px >= 0 and np.isfinite(radius_px)):
         raise ValueError(f"radius_px must be a finite number >= 0, got {radius_px!r}")
     pts = np.asarray(points_rc)
     if pts.size == 0:
         return np.zeros(0, dtype=np.int64)
     pts = pts.reshape(-1, 2)
-    pts = np.array([_cell(p, occ.shape, "point") for p in pts], dtype=np.int64)
+    pts = np.array([grid_cell(p, occ.shape, "point") for p in pts], dtype=np.int64)
     H, W = occ.shape
     prefix = np.zeros((H, W + 1), dtype=np.int64)
     np.cumsum(occ == UNKNOWN, axis=1, out=prefix[:, 1:])
@@ -162,10 +162,10 @@ def frontier_rewards(
     radius_px: float = DEFAULT_SENSOR_RADIUS_PX,
 ) -> np.ndarray:
     """``R(p_f) = lam * I(p_f) - ||p_f - p_t||_2`` for each frontier, ``p_f`` its :attr:`~Frontier.goal`."""
-    occ = _as_occupancy(occupancy)
+    occ = occupancy_codes(occupancy)
     if not frontiers:
         return np.zeros(0, dtype=np.float64)
-    t = np.asarray(_cell(robot_rc, occ.shape, "robot"), dtype=np.float64)
+    t = np.asarray(grid_cell(robot_rc, occ.shape, "robot"), dtype=np.float64)
     goals = np.array([f.goal for f in frontiers], dtype=np.int64)
     gain = information_gain(occ, goals, radius_px)
     dist = np.hypot(goals[:, 0] - t[0], goals[:, 1] - t[1])
