@@ -39,199 +39,15 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from boxmap.errors import PoseError
+from boxmap.sim.raycast import scan_kernel
 from boxmap.world.grid import CROP_SIZE, DEFAULT_RESOLUTION, OCCUPIED
 
 CORNER_EPS: float = 1e-9
 """Two crossing parameters closer than this (in pixels along the ray) count as one exact corner crossing."""
 
 
-# ------------------------------------------------------------------------------------------------------
-# numba kernels
-#
-# A scan works on a window of the grid around the robot, ``rows [wr0, wr1) x cols [wc0, wc1)``, one cell
-# wider than the range on every side and clipped to the grid plus a one-cell frame. The window is copied
-# into a flat buffer in which the frame (outside the grid) holds the sentinel 3, so the inner loop needs no
-# bounds check: a ray stops on a value >= 2 (OCCUPIED, or the grid's boundary) or at ``tmax``, always
-# before it leaves the window. The free cells go into a flat buffer of the same layout (one linear index
-# for both), which is then copied into the requested output frame.
-# ------------------------------------------------------------------------------------------------------
-@njit(cache=True, fastmath=False, nogil=True)
-def _walk(win, lwin, stride, lin, u0, v0, i, j, dx, dy, tmax, mark):
-    """Walk one ray from cell ``(i, j)`` (linear window index ``lin``) holding ``(u0, v0)``.
-
-    Returns ``(t, hit, lin_hit, lin_hit2)`` with ``t`` in pixels (``tmax`` when nothing is hit). ``lin_hit2``
-    is the second blocking side cell of a corner hit whose two side cells both block (else ``lin_hit``).
-    With ``mark``, writes FREE into ``lwin`` at every cell entered (at ``t <= tmax``) before the hit; those
-    cells are never OCCUPIED, and the caller writes OCCUPIED cells after all beams, so OCCUPIED wins.
-    """
-    eps = 1e-9
-    if dx > 0.0:
-        sx = 1
-        tdx = 1.0 / dx
-        tmx = (j + 1 - u0) * tdx
-    elif dx < 0.0:
-        sx = -1
-        tdx = -1.0 / dx
-        tmx = (u0 - j) * tdx
-    else:
-        sx = 0
-        tdx = np.inf
-        tmx = np.inf
-    if dy > 0.0:
-        sy = stride
-        tdy = 1.0 / dy
-        tmy = (i + 1 - v0) * tdy
-    elif dy < 0.0:
-        sy = -stride
-        tdy = -1.0 / dy
-        tmy = (v0 - i) * tdy
-    else:
-        sy = 0
-        tdy = np.inf
-        tmy = np.inf
-    while True:
-        if tmx < tmy - eps:
-            t = tmx
-            lin += sx
-            tmx += tdx
-        elif tmy < tmx - eps:
-            t = tmy
-            lin += sy
-            tmy += tdy
-        else:
-            # exact corner: the ray touches the two side cells before entering the diagonal one
-            t = tmx if tmx < tmy else tmy
-            if t > tmax:
-                return tmax, False, lin, lin
-            xb = win[lin + sx] >= 2
-            yb = win[lin + sy] >= 2
-            if xb and yb:
-                return t, True, lin + sx, lin + sy
-            if xb:
-                return t, True, lin + sx, lin + sx
-            if yb:
-                return t, True, lin + sy, lin + sy
-            lin += sx + sy
-            tmx += tdx
-            tmy += tdy
-        if t > tmax:
-            return tmax, False, lin, lin
-        if win[lin] >= 2:
-            return t, True, lin, lin
-        if mark:
-            lwin[lin] = 1
-
-
-@njit(cache=True, fastmath=False, nogil=True)
-def _scan_kernel(
-    occ,
-    u0,
-    v0,
-    cos_a,
-    sin_a,
-    tmax,
-    res,
-    max_range,
-    noise_px,
-    use_noise,
-    out,
-    oi,
-    oj,
-    mark,
-    ranges,
-    hits,
-    hit_rc,
-):
-    """All beams of one scan: fills ``ranges`` (metres), ``hits``, ``hit_rc`` and, if ``mark``, ``out``.
-
-    ``out[i + oi, j + oj]`` receives grid cell ``(i, j)`` of the local map (``out`` must be zeroed).
-    """
-    n = cos_a.shape[0]
-    H = occ.shape[0]
-    W = occ.shape[1]
-    i0 = int(math.floor(v0))
-    j0 = int(math.floor(u0))
-    half = int(math.ceil(tmax)) + 2
-    wr0 = max(i0 - half, -1)
-    wr1 = min(i0 + half + 1, H + 1)
-    wc0 = max(j0 - half, -1)
-    wc1 = min(j0 + half + 1, W + 1)
-    stride = wc1 - wc0
-    win = np.full((wr1 - wr0) * stride, 3, dtype=np.uint8)
-    ga = max(wc0, 0)
-    gb = min(wc1, W)
-    for r in range(max(wr0, 0), min(wr1, H)):
-        base = (r - wr0) * stride - wc0
-        win[base + ga : base + gb] = occ[r, ga:gb]
-    if mark:
-        lwin = np.zeros_like(win)
-    else:
-        lwin = win[:0]
-    lin0 = (i0 - wr0) * stride + (j0 - wc0)
-    occ_lin = np.empty((n, 2), dtype=np.int64)  # cells to mark OCCUPIED once every beam marked its FREE cells
-    for k in range(n):
-        dx = cos_a[k]
-        dy = sin_a[k]
-        if not use_noise:
-            t, hit, l1, l2 = _walk(win, lwin, stride, lin0, u0, v0, i0, j0, dx, dy, tmax, mark)
-            occ_lin[k, 0] = l1
-            occ_lin[k, 1] = l2
-        else:
-            t, hit, l1, l2 = _walk(win, lwin, stride, lin0, u0, v0, i0, j0, dx, dy, tmax, False)
-            if hit:
-                t = t + noise_px[k]
-                if t < 0.0:
-                    t = 0.0
-                if t > tmax:
-                    t = tmax
-            if mark:
-                _walk(win, lwin, stride, lin0, u0, v0, i0, j0, dx, dy, t, True)
-                if hit and abs(noise_px[k]) < 0.5:
-                    # an error under half a cell: the grid cannot tell, the wall cell stays the hit cell
-                    occ_lin[k, 0] = l1
-                    occ_lin[k, 1] = l2
-                else:
-                    ei = int(math.floor(v0 + t * dy))
-                    ej = int(math.floor(u0 + t * dx))
-                    e = -1
-                    if ei >= wr0 and ei < wr1 and ej >= wc0 and ej < wc1:
-                        e = (ei - wr0) * stride + (ej - wc0)
-                    occ_lin[k, 0] = e
-                    occ_lin[k, 1] = e
-        r = t * res
-        if r > max_range:
-            r = max_range
-        ranges[k] = r
-        hits[k] = hit
-        hit_rc[k, 0] = l1 // stride + wr0
-        hit_rc[k, 1] = l1 % stride + wc0
-    if not mark:
-        return
-    lwin[lin0] = 1
-    for k in range(n):
-        if hits[k]:
-            for q in range(2):
-                e = occ_lin[k, q]
-                if e >= 0 and e != lin0 and win[e] != 3:  # the robot stands on its cell: never a wall
-                    lwin[e] = 2
-    # copy the window (inside the grid) into the output frame
-    OH = out.shape[0]
-    OW = out.shape[1]
-    ca = max(max(wc0, 0), -oj)
-    cb = min(min(wc1, W), OW - oj)
-    if ca >= cb:
-        return
-    for r in range(max(max(wr0, 0), -oi), min(min(wr1, H), OH - oi)):
-        base = (r - wr0) * stride - wc0
-        out[r + oi, ca + oj : cb + oj] = lwin[base + ca : base + cb]
-
-
-# ------------------------------------------------------------------------------------------------------
-# Python API
-# ------------------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class Scan:
     """One laser scan.
@@ -399,7 +215,7 @@ class Laser:
         ranges = np.empty(n, dtype=np.float32)
         hits = np.empty(n, dtype=np.bool_)
         hit_rc = np.empty((n, 2), dtype=np.int32)
-        _scan_kernel(
+        scan_kernel(
             occ,
             u,
             v,
