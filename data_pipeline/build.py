@@ -18,6 +18,7 @@ last, ``DIR/manifest.json``. A DIR that already holds shards or a manifest is re
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 import shlex
 import sys
@@ -25,9 +26,11 @@ import time
 from collections.abc import Sequence
 from dataclasses import asdict
 from datetime import UTC, datetime
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 import boxmap
 from boxmap import cli
@@ -36,13 +39,13 @@ from boxmap.data.stream import episode_samples
 from boxmap.errors import BoxMapError
 from boxmap.explore.episode import ExploreConfig
 from boxmap.geometry.conventions import GAMMA_PX
-from boxmap.world.plans import SPLITS, PlanSource
+from boxmap.world.plans import SPLITS, PlanSource, split_start
 
 _STATE: dict = {}
 
 
 def _init(cfg: dict) -> None:
-
+    """Per-process state of the plan workers: the configuration and the plan source."""
     _STATE["cfg"] = cfg
     _STATE["source"] = PlanSource(n_plans=cfg["plans"], seed_start=cfg["seed_start"], n_rooms=cfg["n_rooms"])
 
@@ -64,12 +67,9 @@ def _explore_plan(k: int) -> tuple[dict, list[dict]]:
 
 def package_version() -> str:
     """The installed boxmap version (``boxmap.__version__`` when the package metadata is missing)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version("boxmap")
     except PackageNotFoundError:
-
         return str(getattr(boxmap, "__version__", "unknown"))
 
 
@@ -107,10 +107,54 @@ def build(
     progress: bool = True,
     command: str | None = None,
 ) -> dict:
-    """Build a shard folder; return its manifest (see the module docstring)."""
-    if split not in SPLITS:
-        raise BoxMapError(f"--split must be one of {sorted(SPLITS)}, got {split!r}")
+    """Build a shard folder: check, explore the plans into shards, write the manifest; return the manifest."""
+    first = split_start(split, "--split")
     lo, hi = (int(v) for v in n_rooms)
+    _check(
+        split, plans, lo, hi, starts_per_plan, gamma_px, max_updates, shard_size, workers, seed,
+        min_observed, min_observed_door,
+    )
+    out = Path(out)
+    prepare_out(out, overwrite)
+    explore = {"max_updates": int(max_updates)}
+    labels = {"min_observed": float(min_observed), "min_observed_door": float(min_observed_door)}
+    cfg = {
+        "plans": int(plans), "seed_start": first, "n_rooms": (lo, hi),
+        "starts_per_plan": int(starts_per_plan), "gamma_px": float(gamma_px), "explore": explore,
+        "seed": int(seed), "labels": labels,
+    }
+    t0 = time.perf_counter()
+    writer = ShardWriter(out, shard_size=shard_size, gamma_px=gamma_px)
+    infos = _explore_all(cfg, writer, workers, progress, f"build {split}")
+    seconds = time.perf_counter() - t0
+    return writer.close(
+        split=split,
+        counts={
+            "plans": len(infos),
+            "rooms": sum(i["rooms"] for i in infos),
+            "doors": sum(i["doors"] for i in infos),
+        },
+        seeds={
+            "plan_seeds": [first, first + plans - 1],  # inclusive: the generator seeds used
+            "split_range": list(SPLITS[split]),
+            "seed": int(seed),
+        },
+        generator={"n_rooms": [lo, hi], "gamma_px": float(gamma_px), "starts_per_plan": int(starts_per_plan),
+                   "explore": asdict(ExploreConfig(**explore)), "labels": labels},
+        gamma_px=float(gamma_px),
+        stream=_stream_args(cfg),
+        plans=infos,
+        command=command,
+        version=package_version(),
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
+        build_seconds=round(seconds, 3),
+        workers=int(workers),
+    )
+
+
+def _check(split, plans, lo, hi, starts_per_plan, gamma_px, max_updates, shard_size, workers, seed,
+           min_observed, min_observed_door) -> None:
+    """:class:`BoxMapError` naming the first bad argument (the split itself is known)."""
     checks = [
         (plans > 0, f"--plans must be positive, got {plans}"),
         (1 <= lo <= hi, f"--rooms needs 1 <= LO <= HI, got {lo} {hi}"),
@@ -129,30 +173,20 @@ def build(
     first, end = SPLITS[split]
     if plans > end - first:
         raise BoxMapError(f"--plans {plans}: split {split} has only {end - first} plan seeds")
-    out = Path(out)
-    prepare_out(out, overwrite)
 
-    explore = {"max_updates": int(max_updates)}
-    labels = {"min_observed": float(min_observed), "min_observed_door": float(min_observed_door)}
-    cfg = {
-        "plans": int(plans), "seed_start": first, "n_rooms": (lo, hi),
-        "starts_per_plan": int(starts_per_plan), "gamma_px": float(gamma_px), "explore": explore,
-        "seed": int(seed), "labels": labels,
-    }
-    from tqdm import tqdm
 
-    t0 = time.perf_counter()
-    writer = ShardWriter(out, shard_size=shard_size, gamma_px=gamma_px)
+def _explore_all(cfg: dict, writer: ShardWriter, workers: int, progress: bool, desc: str) -> list[dict]:
+    """Explore plans ``0..cfg["plans"]-1`` in plan order (in ``workers`` processes), their samples into
+    ``writer``; returns the plans' infos."""
+    plans = cfg["plans"]
     infos: list[dict] = []
-    bar = tqdm(total=plans, unit="plan", desc=f"build {split}", disable=not progress, file=sys.stderr)
+    bar = tqdm(total=plans, unit="plan", desc=desc, disable=not progress, file=sys.stderr)
     pool = None
     try:
         if workers == 1:
             _init(cfg)
             results = map(_explore_plan, range(plans))
         else:
-            import multiprocessing as mp
-
             pool = mp.get_context("fork").Pool(min(workers, plans), initializer=_init, initargs=(cfg,))
             results = pool.imap(_explore_plan, range(plans), chunksize=1)  # in plan order
         for info, samples in results:
@@ -165,34 +199,17 @@ def build(
         if pool is not None:
             pool.terminate()
             pool.join()
-    seconds = time.perf_counter() - t0
-    return writer.close(
-        split=split,
-        counts={
-            "plans": len(infos),
-            "rooms": sum(i["rooms"] for i in infos),
-            "doors": sum(i["doors"] for i in infos),
-        },
-        seeds={
-            "plan_seeds": [first, first + plans - 1],  # inclusive: the generator seeds used
-            "split_range": list(SPLITS[split]),
-            "seed": int(seed),
-        },
-        generator={"n_rooms": [lo, hi], "gamma_px": float(gamma_px), "starts_per_plan": int(starts_per_plan),
-                   "explore": asdict(ExploreConfig(**explore)), "labels": labels},
-        gamma_px=float(gamma_px),
-        stream={  # ExplorationCrops(PlanSource(**source), ..., epochs=1) yields these samples in this order
-            "source": {"n_plans": int(plans), "seed_start": first, "n_rooms": [lo, hi]},
-            "starts_per_plan": int(starts_per_plan), "gamma_px": float(gamma_px), "seed": int(seed),
-            "explore": explore, "labels": labels, "augment": False, "epochs": 1,
-        },
-        plans=infos,
-        command=command,
-        version=package_version(),
-        created=datetime.now(UTC).isoformat(timespec="seconds"),
-        build_seconds=round(seconds, 3),
-        workers=int(workers),
-    )
+    return infos
+
+
+def _stream_args(cfg: dict) -> dict:
+    """``ExplorationCrops(PlanSource(**source), ..., epochs=1)`` yields the shards' samples in this order."""
+    lo, hi = cfg["n_rooms"]
+    return {
+        "source": {"n_plans": cfg["plans"], "seed_start": cfg["seed_start"], "n_rooms": [lo, hi]},
+        "starts_per_plan": cfg["starts_per_plan"], "gamma_px": cfg["gamma_px"], "seed": cfg["seed"],
+        "explore": cfg["explore"], "labels": cfg["labels"], "augment": False, "epochs": 1,
+    }
 
 
 def parser():
@@ -204,7 +221,8 @@ def parser():
     p.add_argument("--rooms", type=int, nargs=2, default=[3, 6], metavar=("LO", "HI"),
                    help="rooms per plan, inclusive range (conf/data/stream.yaml n_rooms)")
     p.add_argument("--starts-per-plan", type=int, default=1, help="episodes per plan, each from a new start")
-    p.add_argument("--gamma-px", type=float, default=GAMMA_PX, help="TSDF truncation recorded for the targets")
+    p.add_argument("--gamma-px", type=float, default=GAMMA_PX,
+                   help="TSDF truncation recorded for the targets")
     p.add_argument("--max-updates", type=int, default=30, help="map updates per episode (ExploreConfig)")
     p.add_argument("--min-observed", type=float, default=0.05,
                    help="room boxes are labels when this share of their pixels is measured (data.labels)")
