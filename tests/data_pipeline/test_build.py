@@ -1,6 +1,7 @@
 """data_pipeline.build / stats: tiny builds (2 plans of 3 rooms, 3 map updates) into tmp_path."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -89,8 +90,6 @@ def test_stats_counts_and_json(shards, capsys):
 
 
 def test_stats_names_a_corrupt_shard(shards, tmp_path, capsys):
-    import shutil
-
     bad = tmp_path / "bad"
     shutil.copytree(shards, bad)
     f = bad / "shard-00001.npz"

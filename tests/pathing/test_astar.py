@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from boxmap.benches.pathing import bench_plan, maze_map
 from boxmap.pathing import (
     Path,
     astar,
@@ -327,7 +328,6 @@ def test_agrees_with_mcp_geometric_on_open_grid():
 
 
 def test_bench_plan_smoke():
-    from boxmap.benches.pathing import bench_plan, maze_map
 
     occ = maze_map(64, seed=1)
     assert occ.dtype == np.uint8 and set(np.unique(occ)) <= {FREE, OCCUPIED}

@@ -11,7 +11,9 @@ from hypothesis import strategies as st
 
 from boxmap.errors import PoseError
 from boxmap.sim import CORNER_EPS, Laser, reference_scan
+from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN, crop_centered
+from boxmap.world.raster import rasterize
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DIAGONALS = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
@@ -268,15 +270,12 @@ def test_noise_changes_ranges_and_zero_noise_is_exact():
 
 def test_noise_under_half_a_cell_keeps_walls_on_the_walls():
     """Walls lie on cell boundaries: a small negative error must not draw the wall one cell into the room."""
-    from boxmap.world.generate import generate
-    from boxmap.world.raster import rasterize
-
     occ = rasterize(generate(3, 5)).occupancy
     pose = tuple(float(x) + 0.5 for x in np.argwhere(occ == FREE)[len(np.argwhere(occ == FREE)) // 2][::-1])
     exact = Laser().scan_world(occ, pose)[1]
     noisy = Laser(noise_std=0.02).scan_world(occ, pose, rng=np.random.default_rng(0))[1]  # 0.14 px
     walls = noisy == OCCUPIED
-    assert (occ[walls] == OCCUPIED).mean() > 0.99  # was ~0.5 with the end point's cell
+    assert (occ[walls] == OCCUPIED).mean() > 0.99  # the half-cell rule keeps the wall cell
     agree = (noisy == exact).mean()
     assert agree > 0.99
     big = Laser(noise_std=0.3).scan_world(occ, pose, rng=np.random.default_rng(0))[1]  # 2 px: it shows

@@ -6,6 +6,7 @@ import json
 import math
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -208,7 +209,7 @@ def test_round_trips_of_generated_plans(tmp_path):
         assert read_plan(write_plan(plan, tmp_path / "n.json")) == plan
         back = read_plan(write_plan(plan, tmp_path / "h.json", format="houseexpo"))
         assert (len(back.rooms), len(back.doors)) == (len(plan.rooms), len(plan.doors))
-        assert free_iou(plan, back) > 0.97  # measured on seeds 0-24: >= 0.988, mostly 1.0
+        assert free_iou(plan, back) > 0.97
 
 
 def test_houseexpo_outline_is_exact_for_box_plans():
@@ -243,7 +244,7 @@ def test_houseexpo_reader_matches_annotated_doors():
         assert abs(len(plan.doors) - len(centres)) <= 1, report[-1]
         assert plan.meta["conversion_error"] < 0.05 and plan.meta["min_room_iou"] > 0.95
     print("houseexpo annotated (id, rooms true/ours, doors true/ours, door-centre errors):", report)
-    assert n_hit >= 0.8 * n_doors  # measured: 4 of 4 within 0.08 m
+    assert n_hit >= 0.8 * n_doors
 
 
 @needs_data
@@ -282,10 +283,10 @@ def test_rplan_png_and_houseganpp_agree_on_plan_0():
         best = max(range(len(mb)), key=lambda j: (m & mb[j]).sum() / (m | mb[j]).sum())
         ious.append(float((m & mb[best]).sum() / (m | mb[best]).sum()))
     print("rplan png vs house-gan++ room IoU:", [round(v, 3) for v in ious])
-    assert min(ious) >= 0.9  # measured: 1.0 for all six rooms
+    assert min(ious) >= 0.9
     assert len(a.doors) == len(b.doors) == 5
     dd = [min(math.dist(d.center, e.center) for e in b.doors) for d in a.doors]
-    assert max(dd) < 0.3  # measured: <= 0.1 m
+    assert max(dd) < 0.3
     assert len(a.meta["front_doors"]) == len(b.meta["front_doors"]) == 1
     assert a.meta["conversion_error"] < 0.01 and b.meta["conversion_error"] < 0.01
     cats = {r.category for r in a.rooms}
@@ -303,8 +304,6 @@ def test_houseganpp_other_samples():
 
 
 def test_rplan_png_synthetic(tmp_path):
-    import cv2
-
     img = np.zeros((256, 256, 4), np.uint8)  # BGRA
     img[..., 1] = 13  # external
     img[40:100, 40:200, 1] = 16  # interior wall block ...
@@ -458,8 +457,6 @@ def test_errors_images_and_text(tmp_path):
     _raises(p, "not a readable image")
     p.write_bytes(b"")
     _raises(p, "not a readable image")
-    import cv2
-
     gray = tmp_path / "gray.png"
     cv2.imwrite(str(gray), np.zeros((16, 16), np.uint8))
     _raises(gray, "4 channels")

@@ -1,3 +1,5 @@
+import cv2
+import networkx as nx
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -40,15 +42,11 @@ def test_doors_straddle_a_wall_shared_by_their_rooms(plan: Floorplan):
 @settings(max_examples=60, deadline=None)
 @given(plans)
 def test_every_room_reachable_in_the_raster(plan: Floorplan):
-    import cv2
-
     ras = rasterize(plan)
     n, labels = cv2.connectedComponents((ras.occupancy == FREE).astype(np.uint8), connectivity=4)
     assert n == 2  # background (walls) + one free component
     # and the door graph is connected, a tree plus occasional loops
     g = plan.door_graph()
-    import networkx as nx
-
     assert nx.is_connected(g)
     assert g.number_of_edges() >= len(plan.rooms) - 1
 

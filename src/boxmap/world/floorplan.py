@@ -213,7 +213,7 @@ class Floorplan:
 
     def door_graph(self):
         """networkx ``MultiGraph`` with one node per room and one edge per door (key = door index)."""
-        import networkx as nx
+        import networkx as nx  # deferred: networkx is slow to import and only this method needs it
 
         g = nx.MultiGraph()
         for i, r in enumerate(self.rooms):

@@ -1,6 +1,6 @@
 """Grid frames: the one place that converts between world metres and pixels.
 
-Convention (image convention, DESIGN.md): x grows with the column, y grows with the row. Pixel
+Convention (image convention, docs/design.md): x grows with the column, y grows with the row. Pixel
 ``(row i, col j)`` covers ``x in [ox + j*res, ox + (j+1)*res)`` and ``y in [oy + i*res, oy + (i+1)*res)``
 where ``(ox, oy)`` is :attr:`GridSpec.origin`, the world position of pixel (0, 0)'s corner.
 

@@ -2,7 +2,7 @@
 
 * Occupancy: a pixel is :data:`FREE` when its centre lies in a room box or a door box, else
   :data:`OCCUPIED` (walls and the outside are the same to a laser and to a planner).
-* TSDF (DESIGN.md): signed L-infinity (chessboard) distance from a pixel centre to the nearest boundary
+* TSDF (docs/design.md): signed L-infinity (chessboard) distance from a pixel centre to the nearest boundary
   between free and occupied space, in pixels, positive in free space and negative in walls, truncated at
   ``±gamma`` and divided by ``gamma``. With :func:`cv2.distanceTransform` (``DIST_C``) giving the
   chessboard distance ``d`` from a pixel to the nearest pixel of the other class, the boundary lies half a

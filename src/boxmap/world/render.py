@@ -40,7 +40,7 @@ def plan_image(plan: Floorplan, resolution: float = DEFAULT_RESOLUTION) -> tuple
 
 def draw_plan(ax, plan: Floorplan, resolution: float = DEFAULT_RESOLUTION, labels: bool = True) -> None:
     """Draw ``plan`` on a matplotlib axis in pixel coordinates (x right, y down, as the grid)."""
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # deferred: matplotlib is heavy and only drawing needs it
 
     img, ras = plan_image(plan, resolution)
     ax.imshow(img, interpolation="nearest")
@@ -59,7 +59,7 @@ def draw_plan(ax, plan: Floorplan, resolution: float = DEFAULT_RESOLUTION, label
 
 def render_plan(plan: Floorplan, out: str | Path, resolution: float = DEFAULT_RESOLUTION) -> Path:
     """Write a PNG of ``plan`` with a title giving its size, rooms and doors."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is heavy and only drawing needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -223,6 +223,7 @@ def segment_rooms(
     h: float = 0.1,
 ) -> np.ndarray:
     """Room regions (``int``, 0 = not free, ``1..n``) of a free-space mask; see the module docstring."""
+    # deferred: scikit-image is slow to import and only this reader needs it
     from skimage.morphology import h_maxima
     from skimage.segmentation import watershed
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Box, Door, Floorplan, Room
 from boxmap.world.formats.common import build_plan, load_json, numbers, require
@@ -50,8 +52,6 @@ def write(plan: Floorplan, path) -> Path:
 
 
 def _jsonable(obj):
-    import numpy as np
-
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):

@@ -8,9 +8,8 @@ One element per line, tab-separated ``x1 y1 x2 y2 category d1 d2``, in pixels of
 Reader:
 
 1. scale: ``pixel_size`` metres per source pixel when given; otherwise from the doors: the median door
-   segment length is taken to be ``door_width`` metres (README: a door is about 0.8 m wide; the median
-   door of the dataset is about 43 px, i.e. about 0.019 m/px). ``meta["pixel_size"]`` and
-   ``meta["scale_from"]`` (``"parameter"`` or ``"doors"``) record which;
+   segment length is taken to be ``door_width`` metres (README: a door is about 0.8 m wide).
+   ``meta["pixel_size"]`` and ``meta["scale_from"]`` (``"parameter"`` or ``"doors"``) record which;
 2. walls *and* doors are drawn, ``wall_thickness`` thick, into a raster at ``resolution`` m/px; the
    4-connected regions that the walls enclose (not touching the raster's border) are the rooms;
    regions smaller than ``min_room_area`` are dropped;
