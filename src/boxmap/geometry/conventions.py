@@ -2,4 +2,5 @@
 wall in pixels, positive in free space, truncated at +-gamma and stored divided by gamma."""
 
 GAMMA_PX: float = 4.0
-"""The truncation gamma in pixels: the library default (training runs take ``model.gamma_px`` from ``conf/``)."""
+"""The truncation gamma in pixels: the library default (training runs take ``model.gamma_px`` from
+``conf/``)."""

@@ -18,8 +18,6 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from boxmap.geometry.conventions import GAMMA_PX  # noqa: F401 - the default of the functions below
-
 __all__ = [
     "pixel_centers",
     "tsdf_1d",

@@ -6,8 +6,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from boxmap.geometry.rectangles import decompose_region
 from boxmap.mapping.openings import door_openings, shut_components
-from boxmap.world.formats.common import decompose_region
 from boxmap.world.grid import OCCUPIED, UNKNOWN
 
 

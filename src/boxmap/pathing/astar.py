@@ -43,9 +43,6 @@ import cv2
 import numpy as np
 
 from boxmap.pathing.search import DC, DR, SQRT2, STEP, astar_core, offsets, padded, search
-from boxmap.pathing.search import DC as _DC  # noqa: F401 - moved
-from boxmap.pathing.search import DR as _DR  # noqa: F401 - moved
-from boxmap.pathing.search import STEP as _STEP  # noqa: F401 - moved
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 __all__ = [

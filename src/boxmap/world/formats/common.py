@@ -8,7 +8,6 @@ import math
 from pathlib import Path
 
 from boxmap.errors import FloorplanError, FormatError
-from boxmap.geometry.rectangles import decompose_region  # noqa: F401 - moved
 from boxmap.world.floorplan import Floorplan
 
 
