@@ -1,7 +1,9 @@
 """A TorchRL environment of the exploration episode: the action is a goal cell, the reward minus the path.
 
-:class:`ExplorationEnv` (``batch_size = []``) runs the loop of :func:`boxmap.explore.episode.run_episode`:
-a measurement at the start and at every reached goal, A* on the accumulated map with the robot's inflation.
+:class:`ExplorationEnv` (``batch_size = []``) drives the dynamics of
+:func:`boxmap.explore.episode.run_episode` (:class:`~boxmap.explore.episode.Episode`, the one place they
+live): a measurement at the start and at every reached goal, A* on the accumulated map with the robot's
+inflation.
 
 * observation ``local_map`` ``float32 [2, 128, 128]``: the accumulated map and the latest scan cropped at
   the robot (free +1, occupied -1, unknown 0: the network's input layout); ``pose`` ``int64 [2]`` the robot
@@ -11,7 +13,7 @@ a measurement at the start and at every reached goal, A* on the accumulated map 
 * reward ``[1]``: minus the number of steps (pixels) of the A* path followed; a goal that cannot be reached
   costs ``unreachable_penalty`` and the robot stays (no measurement);
 * ``terminated`` when the policy stops or no frontier is left; ``truncated`` at ``max_updates``
-  measurements or ``max_actions`` actions.
+  measurements, at ``max_actions`` actions, or when the path would pass ``max_steps`` (the robot stays).
 
 The environment is stateful (the simulator lives in it), so it does not support ``reset(set_state=True)``;
 its RNG is created in ``__init__`` and reseeded by ``set_seed``. Plans: one
@@ -28,10 +30,9 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from boxmap.explore.episode import EpisodeState, ExploreConfig, sample_start
+from boxmap.explore.episode import Decision, Episode, EpisodeState, ExploreConfig
 from boxmap.mapping.inputs import network_input
-from boxmap.pathing import astar, find_frontiers
-from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
+from boxmap.pathing import find_frontiers
 from boxmap.world.grid import CROP_SIZE
 
 
@@ -53,7 +54,7 @@ class ExplorationEnv(EnvBase):
         self.unreachable_penalty = float(unreachable_penalty)
         self.rng = np.random.default_rng(seed)
         self._episode = -1
-        self.state: EpisodeState | None = None
+        self.episode: Episode | None = None
         s = CROP_SIZE
         self.observation_spec = Composite(
             local_map=Bounded(low=-1.0, high=1.0, shape=(2, s, s), dtype=torch.float32, device=self.device),
@@ -78,12 +79,17 @@ class ExplorationEnv(EnvBase):
     def world(self):
         return self.worlds[self._episode % len(self.worlds)]
 
-    def _measure(self) -> None:
-        pose = self.robot.cell
-        _, local = self.laser.scan_world(self.world.occupancy, (pose[1] + 0.5, pose[0] + 0.5), rng=self.rng)
-        self.gmap.integrate(local)
-        self.poses.append(pose)
-        self.state.last_local = local
+    @property
+    def state(self) -> EpisodeState | None:
+        return self.episode.state if self.episode is not None else None
+
+    @property
+    def robot(self):
+        return self.episode.robot
+
+    @property
+    def gmap(self):
+        return self.episode.map
 
     def _obs(self) -> dict:
         pose = self.robot.cell
@@ -97,46 +103,38 @@ class ExplorationEnv(EnvBase):
         b = lambda v: torch.tensor([bool(v)], device=self.device)  # noqa: E731
         return {"done": b(terminated or truncated), "terminated": b(terminated), "truncated": b(truncated)}
 
+    def _decision(self, action: torch.Tensor) -> Decision:
+        """The action as a decision: the goal cell clipped to the grid; the robot's own cell is "stop"."""
+        h, w = self.world.occupancy.shape
+        a = action.detach().cpu().numpy().astype(np.int64).reshape(2)
+        goal = (int(np.clip(a[0], 0, h - 1)), int(np.clip(a[1], 0, w - 1)))
+        return Decision(None, "stop") if goal == self.robot.cell else Decision(goal)
+
+    def _reward_and_flags(self, stop: str | None) -> tuple[float, bool, bool]:
+        """``(reward, terminated, truncated)`` after :meth:`Episode.step` ended with ``stop``."""
+        if stop == "unreachable":  # the robot stays: the policy may choose again
+            reward, terminated = -self.unreachable_penalty, False
+        elif stop in (None, "max_updates"):  # moved and measured
+            reward, terminated = -float(self.episode.last_path.steps), not find_frontiers(self.gmap.grid)
+        else:  # the policy's "stop", or "max_steps" (the robot stays)
+            reward, terminated = 0.0, stop != "max_steps"
+        truncated = (not terminated) and (stop == "max_steps" or self.gmap.n_updates >= self.cfg.max_updates
+                                          or self.n_actions >= self.max_actions)
+        return reward, terminated, truncated
+
     # --- EnvBase ---------------------------------------------------------------------------------------
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         self._episode += 1
-        w = self.world
-        cfg = self.cfg
-        infl = cfg.inflation_px(w.spec.resolution)
-        start = sample_start(w, self.rng, infl)
-        self.robot = Robot(w.occupancy, start, resolution=w.spec.resolution)
-        self.laser = Laser(beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std,
-                           resolution=w.spec.resolution)
-        self.gmap = GlobalMap(w.occupancy.shape)
-        self.poses: list[tuple[int, int]] = []
+        self.episode = Episode(self.world, self.rng, self.cfg)
         self.n_actions = 0
-        self.state = EpisodeState(w, self.gmap, self.robot, np.zeros(w.occupancy.shape, np.uint8), infl,
-                                  self.poses, cfg)
-        self._measure()
+        self.episode.reset()
         return TensorDict({**self._obs(), **self._done(False, False)}, batch_size=self.batch_size,
                           device=self.device)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        h, w = self.world.occupancy.shape
-        a = tensordict["action"].detach().cpu().numpy().astype(np.int64).reshape(2)
-        goal = (int(np.clip(a[0], 0, h - 1)), int(np.clip(a[1], 0, w - 1)))
-        pose = self.robot.cell
         self.n_actions += 1
-        terminated = False
-        if goal == pose:
-            reward, terminated = 0.0, True
-        else:
-            path = astar(self.gmap.grid, pose, goal, unknown_traversable=self.cfg.unknown_traversable,
-                         inflation_px=self.state.inflation_px)
-            if path is None:
-                reward = -self.unreachable_penalty
-            else:
-                self.robot.follow(path.cells)
-                reward = -float(path.steps)
-                self._measure()
-                terminated = not find_frontiers(self.gmap.grid)
-        truncated = (not terminated) and (self.gmap.n_updates >= self.cfg.max_updates
-                                          or self.n_actions >= self.max_actions)
+        stop = self.episode.step(self._decision(tensordict["action"]))
+        reward, terminated, truncated = self._reward_and_flags(stop)
         return TensorDict(
             {**self._obs(), "reward": torch.tensor([reward], dtype=torch.float32, device=self.device),
              **self._done(terminated, truncated)},
@@ -146,7 +144,7 @@ class ExplorationEnv(EnvBase):
     # --- helpers ---------------------------------------------------------------------------------------
     @property
     def coverage(self) -> float:
-        return float(free_coverage(self.gmap.grid, self.world.occupancy))
+        return self.episode.coverage
 
     @property
     def steps(self) -> int:

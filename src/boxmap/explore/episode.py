@@ -146,6 +146,98 @@ def sample_start(world: Raster, rng: np.random.Generator, inflation_px: int = 0)
     return int(r), int(c)
 
 
+class Episode:
+    """The dynamics of one episode, the one place they live: measure, then per decision plan, move, measure.
+
+    The robot is placed at construction (``start``, or a free cell drawn from ``rng``); :meth:`reset` takes
+    the first measurement and :meth:`step` carries out one :class:`Decision`. Both return the stop reason
+    (module docstring) when the episode must end, else None. :func:`run_episode` loops over them with a
+    strategy; :class:`boxmap.explore.env.ExplorationEnv` drives them from its actions.
+
+    ``on_measurement(prev_grid, scan_local, pose)``, when given, is called at each measurement with the
+    accumulated map before it, the scan's world-frame local map and the robot cell.
+    """
+
+    def __init__(self, world: Raster, rng: np.random.Generator, config: ExploreConfig | None = None, *,
+                 start: tuple[int, int] | None = None, keep_snapshots: bool = False, on_measurement=None):
+        self.world, self.rng = world, rng
+        self.config = cfg = config or ExploreConfig()
+        self.inflation_px = cfg.inflation_px(world.spec.resolution)
+        self.start = start if start is not None else sample_start(world, rng, self.inflation_px)
+        res = world.spec.resolution
+        self.robot = Robot(world.occupancy, self.start, resolution=res)
+        self.laser = Laser(beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=res)
+        self.map = GlobalMap(world.occupancy.shape)
+        self.keep_snapshots = keep_snapshots
+        self.on_measurement = on_measurement
+        self.poses: list[tuple[int, int]] = []
+        self.goals: list[tuple[int, int]] = []
+        self.snapshots: list[Snapshot] = []
+        self.last_path: Path | None = None
+        """The path followed by the last :meth:`step` that moved the robot."""
+        self.state = EpisodeState(world, self.map, self.robot, np.zeros(world.occupancy.shape, np.uint8),
+                                  self.inflation_px, self.poses, cfg)
+
+    def reset(self) -> str | None:
+        """The first measurement, at the start (call once, before :meth:`step`)."""
+        return self._measure()
+
+    def step(self, decision: Decision) -> str | None:
+        """Follow the path to ``decision.goal`` (its own path, else A* on the accumulated map) and measure
+        there. Ends the episode without moving when there is no goal, no path or the path would pass
+        ``max_steps``; after the measurement, when it is the ``max_updates``-th."""
+        snap = self.snapshots[-1] if self.keep_snapshots else None
+        if snap is not None:
+            snap.candidates = decision.candidates
+            snap.info = decision.info
+        if decision.goal is None:
+            return decision.reason or "done"
+        path = self._plan(decision)
+        if path is None:  # strategies choose reachable goals; this one is not: say so rather than spin
+            return "unreachable"
+        if self.robot.steps + path.steps > self.config.max_steps:
+            return "max_steps"
+        self.robot.follow(path.cells)
+        self.last_path = path
+        self.goals.append(tuple(int(v) for v in decision.goal))
+        if snap is not None:
+            snap.path, snap.goal = path.cells, self.goals[-1]
+        return self._measure()
+
+    def _plan(self, decision: Decision) -> Path | None:
+        if decision.path is not None:
+            return Path(cells=np.asarray(decision.path, dtype=np.int64), cost=float("nan"))
+        return astar(self.map.grid, self.robot.cell, decision.goal,
+                     unknown_traversable=self.config.unknown_traversable, inflation_px=self.inflation_px)
+
+    def _measure(self) -> str | None:
+        pose = self.robot.cell
+        _, local = self.laser.scan_world(self.world.occupancy, (pose[1] + 0.5, pose[0] + 0.5), rng=self.rng)
+        if self.on_measurement is not None:
+            self.on_measurement(self.map.grid, local, pose)
+        self.map.integrate(local)
+        self.poses.append(pose)
+        self.state.last_local = local
+        if self.keep_snapshots:
+            self.snapshots.append(Snapshot(self.map.n_updates, pose, self.map.grid.copy()))
+        return "max_updates" if self.map.n_updates >= self.config.max_updates else None
+
+    @property
+    def coverage(self) -> float:
+        """Share of the ground-truth free cells known free in the accumulated map."""
+        return float(free_coverage(self.map.grid, self.world.occupancy))
+
+    def result(self, strategy, stop: str, *, seed: int, plan_name: str, wall_s: float) -> EpisodeResult:
+        """The :class:`EpisodeResult` of this episode, ended for ``stop``."""
+        mem = strategy.memory_bytes() if hasattr(strategy, "memory_bytes") else self.map.memory_bytes
+        return EpisodeResult(
+            plan=plan_name, strategy=strategy.name, seed=seed, start=self.start, steps=self.robot.steps,
+            distance_m=self.robot.distance_m, updates=self.map.n_updates, stop_reason=stop,
+            coverage=self.coverage, memory_bytes=int(mem), wall_s=wall_s, poses=self.poses,
+            goals=self.goals, snapshots=self.snapshots, final_grid=self.map.grid.copy(),
+        )
+
+
 def run_episode(
     world: Raster,
     strategy: Strategy,
@@ -163,73 +255,12 @@ def run_episode(
     accumulated map before it, the scan's world-frame local map and the robot cell (how the training data
     is cut from episodes).
     """
-    cfg = config or ExploreConfig()
     rng = np.random.default_rng(seed)
-    infl = cfg.inflation_px(world.spec.resolution)
-    start = start if start is not None else sample_start(world, rng, infl)
-    robot = Robot(world.occupancy, start, resolution=world.spec.resolution)
-    laser = Laser(
-        beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=world.spec.resolution
-    )
-    gmap = GlobalMap(world.occupancy.shape)
+    episode = Episode(world, rng, config, start=start, keep_snapshots=keep_snapshots,
+                      on_measurement=on_measurement)
     strategy.reset(world, rng)
     t0 = time.perf_counter()
-    poses, goals, snaps = [], [], []
-    state = None
-    stop = "max_updates"
-    while True:
-        pose = robot.cell
-        _, local = laser.scan_world(world.occupancy, (pose[1] + 0.5, pose[0] + 0.5), rng=rng)
-        if on_measurement is not None:
-            on_measurement(gmap.grid, local, pose)
-        gmap.integrate(local)
-        poses.append(pose)
-        if state is None:
-            state = EpisodeState(world, gmap, robot, local, infl, poses, cfg)
-        state.last_local = local
-        snap = Snapshot(gmap.n_updates, pose, gmap.grid.copy()) if keep_snapshots else None
-        if keep_snapshots:
-            snaps.append(snap)
-        if gmap.n_updates >= cfg.max_updates:
-            stop = "max_updates"
-            break
-        decision = strategy.decide(state)
-        if snap is not None:
-            snap.candidates = decision.candidates
-            snap.info = decision.info
-        if decision.goal is None:
-            stop = decision.reason or "done"
-            break
-        if decision.path is not None:
-            path = Path(cells=np.asarray(decision.path, dtype=np.int64), cost=float("nan"))
-        else:
-            path = astar(
-                gmap.grid, pose, decision.goal, unknown_traversable=cfg.unknown_traversable, inflation_px=infl
-            )
-        if path is None:  # strategies choose reachable goals; this one is not: say so rather than spin
-            stop = "unreachable"
-            break
-        if robot.steps + path.steps > cfg.max_steps:
-            stop = "max_steps"
-            break
-        robot.follow(path.cells)
-        goals.append(tuple(int(v) for v in decision.goal))
-        if snap is not None:
-            snap.path, snap.goal = path.cells, goals[-1]
-    return EpisodeResult(
-        plan=plan_name,
-        strategy=strategy.name,
-        seed=seed,
-        start=start,
-        steps=robot.steps,
-        distance_m=robot.distance_m,
-        updates=gmap.n_updates,
-        stop_reason=stop,
-        coverage=float(free_coverage(gmap.grid, world.occupancy)),
-        memory_bytes=int(strategy.memory_bytes() if hasattr(strategy, "memory_bytes") else gmap.memory_bytes),
-        wall_s=time.perf_counter() - t0,
-        poses=poses,
-        goals=goals,
-        snapshots=snaps,
-        final_grid=gmap.grid.copy(),
-    )
+    stop = episode.reset()
+    while stop is None:
+        stop = episode.step(strategy.decide(episode.state))
+    return episode.result(strategy, stop, seed=seed, plan_name=plan_name, wall_s=time.perf_counter() - t0)
