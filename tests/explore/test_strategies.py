@@ -180,7 +180,7 @@ def test_open_frontiers_are_the_ones_the_graph_does_not_explain():
     s.topo = TopoGraph(grid.shape)
 
     def goals(**kw):
-        return sorted(int(f.goal[1]) for f in s._open_frontiers(grid, **kw))
+        return sorted(int(f.goal[1]) for f in s.open_frontiers(grid, **kw))
 
     assert len(goals()) == 2  # no rooms in the graph: both frontiers are open
     a = s.topo._add_room([5, 5, 35, 35])  # 98% of it known: the shadow is a shadow
@@ -189,7 +189,7 @@ def test_open_frontiers_are_the_ones_the_graph_does_not_explain():
     s.topo.rooms[a].exact = False
     grid2 = grid.copy()
     grid2[5:35, 35:45] = UNKNOWN
-    assert len(s._open_frontiers(grid2)) >= 2
+    assert len(s.open_frontiers(grid2)) >= 2
     s.topo.rooms[a].box = np.array([5.0, 5, 35, 35])
     s.topo.rooms[a].exact = True
     assert goals() == [49]  # a room measured whole hides its shadows
@@ -205,6 +205,6 @@ def test_a_frontier_at_the_laser_range_stays_open_under_a_box():
     s = GreedyStrategy(predictor="oracle")
     s.topo = TopoGraph(grid.shape)
     s.topo._add_room([10, 10, 71, 71])  # a box 97% known: its frontiers look like shadows ...
-    assert s._open_frontiers(grid) == []
-    assert s._open_frontiers(grid, poses=[(40, 40)], range_px=60.0) == []  # (seen from near: shadows)
-    assert len(s._open_frontiers(grid, poses=[(40, 40)], range_px=30.0)) == 1  # ... the laser ran out
+    assert s.open_frontiers(grid) == []
+    assert s.open_frontiers(grid, poses=[(40, 40)], range_px=60.0) == []  # (seen from near: shadows)
+    assert len(s.open_frontiers(grid, poses=[(40, 40)], range_px=30.0)) == 1  # ... the laser ran out

@@ -60,7 +60,7 @@ def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit
     visited = np.array(state.visited, dtype=float).reshape(-1, 2)
     n_unreachable = 0
     for k in np.argsort(-np.asarray(rewards), kind="stable"):
-        goal = _reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
+        goal = reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
         if goal is None:
             n_unreachable += 1
             continue
@@ -71,7 +71,7 @@ def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit
     return Decision(None, "unreachable" if n_unreachable else "exhausted", candidates=cands, info=info)
 
 
-def _reachable_cell(cells: np.ndarray, preferred, costs: np.ndarray):
+def reachable_cell(cells: np.ndarray, preferred, costs: np.ndarray):
     """``preferred`` if reachable, else the reachable cell of the segment nearest to it, else None."""
     if np.isfinite(costs[preferred[0], preferred[1]]):
         return (int(preferred[0]), int(preferred[1]))

@@ -13,8 +13,7 @@ its cells) that lie within sensor range of ``p_f``. Frontiers with ``I(p_f) < mi
 (the completed map says nothing is behind them: a glancing view into a corner, the outside); among the
 others the reward ``lam * I(p_f) - ||p_f - p_t||_2`` ranks, the best reachable one wins, goals already
 measured from are skipped, and the episode stops when no candidate frontier remains, as for C3
-(:mod:`.frontier`). With ground-truth boxes as the completion (``predictor="oracle"``) ``min_gain = 20``
-cuts the steps of C3 by about a fifth at unchanged coverage on the generated plans.
+(:mod:`.frontier`).
 """
 
 from __future__ import annotations
@@ -26,11 +25,11 @@ import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.mapping.inputs import network_input
 from boxmap.mapping.predictors import OraclePredictor
-from boxmap.mapping.topo import box_cells, crop_to_world
 from boxmap.pathing import find_frontiers
-from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN
+from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_to_world
 
 
 def completed_free(shape, pred, pose_rc, size: int = CROP_SIZE) -> np.ndarray:

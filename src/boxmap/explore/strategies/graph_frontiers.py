@@ -1,0 +1,85 @@
+"""Frontiers the graph does not explain, for the graph strategies: looked at on the way (``tour_frontiers``)
+and when no room is left to visit (``finish_frontiers``), so that a room the network has not predicted is
+found by looking (the next prediction puts it in the graph)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from boxmap.explore.episode import Decision, EpisodeState
+from boxmap.explore.strategies.frontier import choose_frontier, reachable_cell
+from boxmap.geometry.pixel_boxes import box_cells, point_in_box
+from boxmap.pathing import find_frontiers, frontier_rewards
+from boxmap.world.grid import UNKNOWN
+
+
+def _out_of_range(f, far: np.ndarray, range_px: float | None) -> bool:
+    """The laser ran out of range at frontier ``f``: within 3 px of ``range_px`` from every pose ``far``."""
+    if range_px is None or not len(far):
+        return False
+    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - far[None]).transpose(2, 0, 1))
+    return bool((d.min(axis=1) >= range_px - 3.0).any())
+
+
+def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
+                   unvisited=(), poses=(), range_px: float | None = None) -> list:
+    """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
+    room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
+    already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
+    a room's edge), and not within ``edge_px`` of a box in ``unvisited`` (visiting that room will show it).
+    A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
+    is open space, whatever the boxes say, unless a room measured whole holds it."""
+    frontiers = find_frontiers(grid, min_size=min_size)
+    m = edge_px
+    rooms = list(topo.rooms.values())
+    known = [float((grid[box_cells(r.box, grid.shape)] != UNKNOWN).mean()) if not r.exact else 1.0
+             for r in rooms]
+    pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
+    far = np.array(poses, dtype=np.float64).reshape(-1, 2)
+
+    def hidden(f) -> bool:
+        uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
+        if any(point_in_box(uv, b) for b in pending):
+            return True
+        if any(r.exact and point_in_box(uv, r.box) for r in rooms):
+            return True
+        if _out_of_range(f, far, range_px):
+            return False
+        for r, kn in zip(rooms, known, strict=True):
+            if not r.exact and point_in_box(uv, r.box + np.array([m, m, -m, -m])):
+                if kn >= known_share:
+                    return True
+        return False
+
+    return [f for f in frontiers if not hidden(f)]
+
+
+def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:
+    """``(cell, path length)`` of the nearest reachable one of ``frontiers`` (``costs``: path lengths from
+    the robot) not within ``revisit_px`` of a past measurement ``past [P, 2]``, or None."""
+    best = None
+    for f in frontiers:
+        cell = reachable_cell(f.cells, f.goal, costs)
+        if cell is None:
+            continue
+        if len(past) and np.hypot(*(past - np.array(cell)).T).min() <= revisit_px:
+            continue
+        c = float(costs[cell])
+        if best is None or c < best[1]:
+            best = (cell, c)
+    return best
+
+
+def finishing_frontier(state: EpisodeState, frontiers, stop: Decision, lam: float,
+                       revisit_px: float) -> Decision:
+    """With no room left to visit: the best of the open ``frontiers`` by C3's reward and rules
+    (:func:`.frontier.choose_frontier`), or ``stop`` when none is left (or reachable)."""
+    if not frontiers:
+        return stop
+    grid = state.map.grid
+    rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=lam, radius_px=64.0)
+    d = choose_frontier(state, frontiers, rewards, revisit_px, info=dict(stop.info or {}))
+    if d.goal is None:
+        return stop
+    d.info.update(goal_kind="frontier (graph exhausted)")
+    return d
