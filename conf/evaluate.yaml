@@ -1,5 +1,16 @@
 # Exploration evaluation: `python -m boxmap.evaluate [eval.key=value ...] [out=DIR]`
 # (paper §VI: 41 five-room test plans x 3 random starts, every strategy, the shipped model)
+defaults:
+  - strategy@eval.strategies_cfg.greedy: greedy   # the settings of each strategy (conf/strategy/)
+  - strategy@eval.strategies_cfg.rh: rh           # (greedy_gt and rh_gt read greedy's and rh's)
+  - strategy@eval.strategies_cfg.hybrid: hybrid
+  - strategy@eval.strategies_cfg.frontier: frontier
+  - strategy@eval.strategies_cfg.frontier_nn: frontier_nn
+  - strategy@eval.strategies_cfg.oracle: oracle
+  - mapping@eval.mapping: default     # the graph's thresholds: the graph strategies' topo_kwargs
+  - refine@eval.refine: default       # refinement: the graph strategies' refine_kwargs
+  - _self_
+
 eval:
   plans: null            # a folder of plan files of any supported format; null: generated test plans
   split: test            # generated plans: test (seeds 1_100_000 + k) or val (1_000_000 + k, for tuning)
@@ -18,7 +29,10 @@ eval:
   explore:               # boxmap.explore.episode.ExploreConfig
     max_updates: 60
     max_steps: 5000
-  strategy_kwargs: {}    # per strategy, e.g. {greedy: {alpha: 0.6}, frontier: {lam: 0.05}}
+  # settings: eval.strategies_cfg.greedy.alpha=0.6, eval.mapping.iou_match=0.4, eval.refine.snap_px=3;
+  # per-strategy overrides on top (keyword dicts updated key by key), e.g.
+  # +eval.strategy_kwargs.greedy.final_refine=false or +eval.strategy_kwargs.rh.topo_kwargs.iou_match=0.4
+  strategy_kwargs: {}
 out: runs/eval/default
 hydra:
   run:

@@ -11,6 +11,12 @@ every strategy: the start of episode ``(plan k, start j)`` is drawn from seed
     python -m boxmap.evaluate eval.plans=../shared/data/rplan/houseganpp_json eval.n_starts=1 \\
         out=/tmp/eval_rplan
     python -m boxmap.evaluate eval.strategies=[greedy,frontier] eval.workers=2 eval.weights=PATH out=DIR
+    python -m boxmap.evaluate eval.strategies=[greedy] eval.strategies_cfg.greedy.alpha=0.6 \
+        eval.mapping.iou_match=0.4 +eval.strategy_kwargs.greedy.final_refine=false out=DIR
+
+Strategy settings: ``conf/strategy/<name>.yaml`` (at ``eval.strategies_cfg.<name>``), the graph's thresholds
+``conf/mapping/`` (``eval.mapping``) and refinement ``conf/refine/`` (``eval.refine``), then
+``eval.strategy_kwargs.<name>`` on top (:mod:`boxmap.explore.settings`).
 
 Writes into ``out``:
 

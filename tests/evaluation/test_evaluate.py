@@ -5,10 +5,12 @@ import json
 import subprocess
 import sys
 
+import pytest
 from hydra import compose, initialize_config_dir
 
 import boxmap.explore.batch as batch
 from boxmap.configs import CONF_DIR
+from boxmap.errors import BoxMapError
 from boxmap.evaluation.run import evaluate
 from boxmap.world.plans import load_plans
 
@@ -108,3 +110,23 @@ def test_predictor_kinds_and_a_bad_one():
     assert batch.make_predictor(kind="oracle") == "oracle"
     with pytest.raises(BoxMapError, match="eval.predictor"):
         batch.make_predictor(kind="orcale")
+
+
+def test_strategy_settings_come_from_the_groups_and_overrides(tmp_path):
+    from boxmap.evaluation.run import _strategy_kwargs
+
+    e = cfg(tmp_path, "+eval.strategy_kwargs.greedy.final_refine=false", "eval.strategies_cfg.rh.alpha=0.6",
+            "eval.mapping.iou_match=0.4").eval
+    kw = _strategy_kwargs(e, ["greedy", "rh", "frontier"])
+    assert kw["greedy"]["final_refine"] is False and kw["rh"]["final_refine"] is True  # the README's form
+    assert (kw["greedy"]["alpha"], kw["rh"]["alpha"]) == (0.8, 0.6)
+    assert kw["greedy"]["topo_kwargs"]["iou_match"] == kw["rh"]["topo_kwargs"]["iou_match"] == 0.4
+    assert kw["frontier"] == {"lam": 0.05, "min_frontier": 3, "sensor_radius_px": 64.0, "revisit_px": 2.0}
+
+
+def test_a_misspelled_strategy_key_fails_before_any_episode(tmp_path, monkeypatch):
+    monkeypatch.setattr(batch, "run_one", lambda *a, **k: pytest.fail("an episode ran"))
+    for extra, named in (("+eval.strategy_kwargs.greedy.alhpa=0.6", "alhpa"),
+                         ("+eval.strategy_kwargs.gredy.alpha=0.6", "gredy")):
+        with pytest.raises(BoxMapError, match=named):
+            evaluate(cfg(tmp_path / "o", extra))

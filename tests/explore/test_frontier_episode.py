@@ -79,3 +79,13 @@ def test_cli_bad_plan_is_one_line_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bad.json" in err[0]
     assert run(explore_main, ["--plan", str(tmp_path / "missing.json"), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_cli_takes_the_strategy_group_and_rejects_a_misspelled_setting(tmp_path, capsys):
+    from boxmap.cli import run
+
+    args = ["--strategy", "frontier", "--plan-seed", "0", "--rooms", "3", "--max-updates", "2"]
+    assert run(explore_main, [*args, "--set", "lam=0.2", "--out", str(tmp_path / "a")]) == 0
+    assert run(explore_main, [*args, "--set", "lamm=0.2", "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "lamm" in err[0]

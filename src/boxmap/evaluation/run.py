@@ -9,8 +9,23 @@ from omegaconf import OmegaConf
 
 from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans, make_predictor
+from boxmap.explore.settings import strategy_settings
 from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
 from boxmap.world.plans import load_plans
+
+
+def _container(node) -> dict:
+    return OmegaConf.to_container(node, resolve=True) if node is not None else {}
+
+
+def _strategy_kwargs(e, strategies) -> dict[str, dict]:
+    """Per strategy, its keywords (:func:`boxmap.explore.settings.strategy_settings`) from
+    ``eval.strategies_cfg``, ``eval.mapping``, ``eval.refine`` and ``eval.strategy_kwargs``; every
+    strategy named in ``eval.strategy_kwargs`` is checked, run or not."""
+    groups, mapping, refine = (_container(e.get(k)) for k in ("strategies_cfg", "mapping", "refine"))
+    overrides = _container(e.get("strategy_kwargs"))
+    names = list(dict.fromkeys([*strategies, *overrides]))
+    return {s: strategy_settings(s, groups, mapping, refine, overrides.get(s)) for s in names}
 
 
 def evaluate(cfg) -> dict:
@@ -20,6 +35,7 @@ def evaluate(cfg) -> dict:
     bad = [s for s in strategies if s not in STRATEGIES]
     if bad:
         raise BoxMapError(f"unknown strategies {bad} (known: {', '.join(STRATEGIES)})")
+    skw = _strategy_kwargs(e, strategies)
     needs = any(s in NEEDS_MODEL for s in strategies)
     kind = str(e.get("predictor", "model"))
     workers = int(e.get("workers", 1) or 1)
@@ -30,7 +46,6 @@ def evaluate(cfg) -> dict:
     plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
                        str(e.get("split", "test")))
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
-    skw = OmegaConf.to_container(e.strategy_kwargs, resolve=True) if e.get("strategy_kwargs") else None
     out = Path(cfg.out)
     rows, summary, _ = evaluate_plans(
         plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,

@@ -1,24 +1,33 @@
-"""``python -m boxmap.explore``: run one exploration episode and write its JSON and progression PNG."""
+"""``python -m boxmap.explore``: run one exploration episode and write its JSON and progression PNG.
+
+The strategy's settings are those of ``python -m boxmap.evaluate``: ``conf/strategy/<name>.yaml`` (with
+``conf/mapping/`` and ``conf/refine/`` for the graph strategies), changed with ``--set KEY=VALUE``.
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import torch
+from omegaconf import OmegaConf
+
 from boxmap import cli
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.figures import progression_fig4
 from boxmap.explore.metrics import episode_metrics
-from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES, final_map, make_strategy
+from boxmap.explore.settings import conf_settings
+from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStrategy, final_map, make_strategy
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
 from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     p = cli.parser(
         "python -m boxmap.explore",
         "Run one exploration episode on a floorplan; write OUT/episode.json and OUT/progression.png.",
@@ -35,48 +44,59 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"), help="start cell (default: random)")
     p.add_argument("--max-updates", type=int, default=60, help="cap on measurement updates")
     p.add_argument("--max-steps", type=int, default=5000, help="cap on steps (pixels traversed)")
-    p.add_argument("--lam", type=float, default=0.05, help="frontier reward weight of the information gain")
+    p.add_argument("--lam", type=float, help="frontier: reward weight of the information gain "
+                   "(default: conf/strategy/frontier.yaml)")
     p.add_argument("--noise", type=float, default=0.0, help="laser range noise std, metres")
     p.add_argument("--weights", help="model weights or Lightning checkpoint for greedy/rh/frontier_nn/hybrid "
                    "(default: the shipped boxmap/assets/boxmap_small.pt)")
-    p.add_argument("--alpha", type=float, default=0.8,
-                   help="graph strategies: room position between centroid (0) and entry door (1)")
+    p.add_argument("--alpha", type=float,
+                   help="graph strategies: room position between centroid (0) and entry door (1) "
+                   "(default: conf/strategy/greedy.yaml)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="settings",
+                   help="a strategy setting of conf/strategy/<name>.yaml, e.g. final_refine=false or "
+                   "topo_kwargs.iou_match=0.4 (repeatable)")
     p.add_argument("--out", required=True, help="output directory")
-    args = p.parse_args(argv)
+    return p
 
 
-    predictor = None
-    if args.strategy in NEEDS_MODEL:  # load first: a missing weights file is a one-line error
-        import torch
+def _strategy(args, predictor):
+    """The strategy of ``--strategy``, its settings from ``conf/`` with ``--set``, ``--alpha``, ``--lam``."""
+    over = OmegaConf.to_container(OmegaConf.from_dotlist(args.settings)) if args.settings else {}
+    if args.lam is not None and args.strategy == "frontier":
+        over["lam"] = args.lam
+    if args.alpha is not None and issubclass(CLASSES[args.strategy], TopoStrategy):
+        over["alpha"] = args.alpha
+    return make_strategy(args.strategy, predictor=predictor, **conf_settings(args.strategy, over))
 
 
-        torch.set_num_threads(1)  # batch-1 inference: more threads only contend
-        predictor = ModelPredictor(load_predictor(args.weights))
+def _predictor(args):
+    if args.strategy not in NEEDS_MODEL:
+        return None
+    torch.set_num_threads(1)  # batch-1 inference: more threads only contend
+    return ModelPredictor(load_predictor(args.weights))
 
-    if args.plan:
 
-        plan = read_plan(args.plan)
-    else:
-
-        plan = generate(args.plan_seed, args.rooms)
-    world = rasterize(plan)
-    cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
-    if args.strategy in ("frontier", "frontier_nn"):
-        kw = {"lam": args.lam} if args.strategy == "frontier" else {}
-    elif args.strategy == "oracle":
-        kw = {}
-    else:
-        kw = {"alpha": args.alpha}
-    strategy = make_strategy(args.strategy, predictor=predictor, **kw)
-    start = tuple(args.start) if args.start else None
-    res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
-    out = Path(args.out)
+def _write(out: Path, res, strategy, world) -> dict:
+    """``episode.json`` and ``progression.png`` in ``out``; returns the episode's metrics."""
     out.mkdir(parents=True, exist_ok=True)
-
     graph, final = final_map(strategy)
     metrics = episode_metrics(res, world, final)
     (out / "episode.json").write_text(json.dumps({**res.to_json(), "metrics": metrics}, indent=1))
     progression_fig4(res, world, out / "progression.png", final_graph=graph)
+    return metrics
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    predictor = _predictor(args)  # loaded first: a missing weights file is a one-line error
+    strategy = _strategy(args, predictor)  # then the settings: a misspelled one is too
+    plan = read_plan(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
+    world = rasterize(plan)
+    cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
+    start = tuple(args.start) if args.start else None
+    res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
+    out = Path(args.out)
+    metrics = _write(out, res, strategy, world)
     print(
         f"{res.strategy}: {res.steps} steps, {res.updates} updates, coverage {res.coverage:.1%}, "
         f"SSIM {metrics['ssim']:.3f}, Hamming {metrics['hamming']:.1%}, success {metrics['success']:.3f}, "

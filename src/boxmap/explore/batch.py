@@ -41,7 +41,6 @@ def episode_path(out: Path, plan: str, j: int, strategy: str) -> Path:
 def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, explore: dict | None = None,
             strategy_kwargs: dict | None = None, base_seed: int = 0, keep_snapshots: bool = False):
     """One episode -> ``(row, EpisodeResult, final graph)`` (the graph: None but for graph strategies)."""
-
     kw = dict((strategy_kwargs or {}).get(strategy, {}) or {})
     strat = make_strategy(strategy, predictor=predictor, **kw)
     seed = episode_seed(base_seed, k, j)
@@ -83,26 +82,13 @@ def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", ne
         return "oracle"
     if not needed:
         return None
-
     if kind == "none":
         return NullPredictor()
-
     return ModelPredictor(load_predictor(weights, threshold=threshold))
 
 
-def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
-                   strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
-                   threshold: float = 0.5, kind: str = "model", progress: bool = True,
-                   figures: bool = True) -> tuple[list[dict], dict, dict]:
-    """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given.
-
-    Returns ``(rows, summary, figures)`` with ``figures = {name: path}`` of the written PNGs.
-    """
-
-    strategies = list(strategies)
-    if out is not None:
-        out = Path(out)
-        (out / "episodes").mkdir(parents=True, exist_ok=True)
+def _finished_and_todo(plans, strategies, n_starts: int, out: Path | None) -> tuple[dict, list]:
+    """``(rows found in out/episodes/ by (k, j, strategy), tasks (name, plan, k, j, strategy) left)``."""
     rows: dict[tuple, dict] = {}
     todo = []
     for k, (name, plan) in enumerate(plans):
@@ -116,60 +102,104 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
                     except (ValueError, KeyError):
                         pass
                 todo.append((name, plan, k, j, s))
+    return rows, todo
+
+
+def _write_episode(out: Path, task, row: dict, ep_json: dict) -> None:
+    name, _, _, j, s = task
+    tmp = episode_path(out, name, j, s).with_suffix(".tmp")
+    tmp.write_text(json.dumps({"row": row, "episode": ep_json}))
+    os.replace(tmp, episode_path(out, name, j, s))
+
+
+def _run_pool(todo, finish, bar, workers: int, weights, threshold: float, kind: str, explore,
+              strategy_kwargs, base_seed: int) -> None:
+    """The tasks on ``workers`` spawned processes, each with its own predictor."""
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
+                             initargs=(weights, threshold, kind)) as ex:
+        futs = {ex.submit(_worker_run, (*t, explore, strategy_kwargs, base_seed)): t for t in todo}
+        for f in as_completed(futs):
+            row, ep = f.result()
+            finish(futs[f], row, ep)
+            bar.update(1)
+
+
+def _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_seed: int) -> None:
+    """The tasks in this process (one plan rasterised at a time)."""
+    worlds = {}
+    for t in todo:
+        name, plan, k, j, s = t
+        if k not in worlds:
+            worlds = {k: rasterize(plan)}
+        row, res, _ = run_one(worlds[k], name, k, j, s, predictor, explore, strategy_kwargs, base_seed)
+        finish(t, row, res.to_json())
+        bar.set_postfix_str(f"{s} {row['steps']} steps")
+        bar.update(1)
+
+
+def _write_tables(out: Path, ordered: list[dict], summary: dict, strategies) -> Path:
+    """``episodes.csv``, ``summary.json``, ``details.json``, ``table.md`` and the violin figure (its path)."""
+    write_csv(ordered, out / "episodes.csv")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    det = details(ordered, summary)
+    (out / "details.json").write_text(json.dumps(det, indent=1))
+    (out / "table.md").write_text(table_markdown(summary, det))
+    vals = {s: {m: [r[m] for r in ordered if r["strategy"] == s] for m in ("steps", "updates")}
+            for s in strategies}
+    return violin_figure(vals, out / "violin.png", LABELS)
+
+
+def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwargs, base_seed: int,
+                  weights, threshold: float, kind: str) -> dict[str, Path]:
+    """``progression_<strategy>.png`` of the first episode (plan 0, start 0) of each strategy, unless
+    already there."""
+    name, plan = plan
+    world = rasterize(plan)
+    figs = {}
+    for s in strategies:
+        path = out / f"progression_{s}.png"
+        if not path.is_file():
+            pred = predictor if predictor is not None or s not in NEEDS_MODEL else \
+                make_predictor(weights, threshold, kind)
+            _, res, graph = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
+                                    keep_snapshots=True)
+            progression_fig4(res, world, path, final_graph=graph)
+        figs[f"progression_{s}"] = path
+    return figs
+
+
+def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
+                   strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
+                   threshold: float = 0.5, kind: str = "model", progress: bool = True,
+                   figures: bool = True) -> tuple[list[dict], dict, dict]:
+    """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given.
+
+    Returns ``(rows, summary, figures)`` with ``figures = {name: path}`` of the written PNGs.
+    """
+    strategies = list(strategies)
+    if out is not None:
+        out = Path(out)
+        (out / "episodes").mkdir(parents=True, exist_ok=True)
+    rows, todo = _finished_and_todo(plans, strategies, n_starts, out)
 
     def finish(task, row, ep_json):
-        name, _, k, j, s = task
-        rows[(k, j, s)] = row
+        rows[(task[2], task[3], task[4])] = row
         if out is not None:
-            tmp = episode_path(out, name, j, s).with_suffix(".tmp")
-            tmp.write_text(json.dumps({"row": row, "episode": ep_json}))
-            os.replace(tmp, episode_path(out, name, j, s))
+            _write_episode(out, task, row, ep_json)
 
     bar = tqdm(total=len(todo), desc="episodes", disable=not progress, dynamic_ncols=True)
     if workers > 1 and len(todo) > 1:
-
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
-                                 initargs=(weights, threshold, kind)) as ex:
-            futs = {ex.submit(_worker_run, (*t, explore, strategy_kwargs, base_seed)): t for t in todo}
-            for f in as_completed(futs):
-                row, ep = f.result()
-                finish(futs[f], row, ep)
-                bar.update(1)
+        _run_pool(todo, finish, bar, workers, weights, threshold, kind, explore, strategy_kwargs, base_seed)
     else:
-        worlds = {}
-        for t in todo:
-            name, plan, k, j, s = t
-            if k not in worlds:
-                worlds = {k: rasterize(plan)}
-            row, res, _ = run_one(worlds[k], name, k, j, s, predictor, explore, strategy_kwargs, base_seed)
-            finish(t, row, res.to_json())
-            bar.set_postfix_str(f"{s} {row['steps']} steps")
-            bar.update(1)
+        _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_seed)
     bar.close()
     ordered = [rows[key] for key in sorted(rows, key=lambda t: (t[0], t[1], strategies.index(t[2])))]
     summary = summarize(ordered, strategies, len(plans), n_starts)
     figs: dict[str, Path] = {}
     if out is not None:
-        write_csv(ordered, out / "episodes.csv")
-        (out / "summary.json").write_text(json.dumps(summary, indent=1))
-        det = details(ordered, summary)
-        (out / "details.json").write_text(json.dumps(det, indent=1))
-        (out / "table.md").write_text(table_markdown(summary, det))
-        vals = {s: {m: [r[m] for r in ordered if r["strategy"] == s] for m in ("steps", "updates")}
-                for s in strategies}
-        figs["violin"] = violin_figure(vals, out / "violin.png", LABELS)
+        figs["violin"] = _write_tables(out, ordered, summary, strategies)
         if figures and plans:
-            name, plan = plans[0]
-            world = rasterize(plan)
-            for s in strategies:
-                path = out / f"progression_{s}.png"
-                if not path.is_file():
-                    pred = predictor if predictor is not None or s not in NEEDS_MODEL else \
-                        make_predictor(weights, threshold, kind)
-                    _, res, graph = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
-                                            keep_snapshots=True)
-                    progression_fig4(res, world, path, final_graph=graph)
-                figs[f"progression_{s}"] = path
+            figs.update(_progressions(out, plans[0], strategies, predictor, explore, strategy_kwargs,
+                                      base_seed, weights, threshold, kind))
     return ordered, summary, figs
-

@@ -23,7 +23,7 @@ ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is only needed to draw, and must get the Agg backend first
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -36,11 +36,112 @@ def _signed(ax, x):
 
 
 def _rect(ax, b, color, lw=1.2, fill=False, alpha=1.0, scale=1.0):
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # deferred: see _plt
 
     u0, v0, u1, v1 = (float(v) * scale for v in b)
     ax.add_patch(Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=fill, edgecolor=color,
                            facecolor=color if fill else "none", lw=lw, alpha=alpha))
+
+
+def _save(fig, plt, out: str | Path) -> Path:
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def _draw_inputs(axes, col: int, info: dict, s_crop: int = 128) -> None:
+    """Rows 1-3: the network's two channels and the predicted boxes over them."""
+    x = info["inputs"]
+    _signed(axes[0, col], x[0])
+    _signed(axes[1, col], x[1])
+    ax = axes[2, col]
+    _signed(ax, 0.5 * x[0] + x[1])
+    for n, b in enumerate(info.get("pred_rooms", [])):
+        _rect(ax, b, ROOM_COLORS[n % len(ROOM_COLORS)], 1.4, scale=s_crop)
+    for b in info.get("pred_doors", []):
+        _rect(ax, b, "black", 1.6, scale=s_crop)
+
+
+def _draw_graph_plan(ax, info: dict) -> None:
+    """Row 4 of a graph strategy: the rendered graph, visited rooms shaded, doors, Ĝ^nav, the entry door."""
+    ax.imshow(map_image(info["render"]), interpolation="nearest")
+    rooms = info["rooms"]
+    for gi, grp in enumerate(info["groups"]):
+        for bid in grp:
+            color = ROOM_COLORS[gi % len(ROOM_COLORS)]
+            _rect(ax, rooms[bid], color, 1.0)
+            if info["visited"][gi]:
+                _rect(ax, rooms[bid], color, 0, fill=True, alpha=0.25)
+    for bb, _, is_open in info["doors"].values():
+        _rect(ax, bb, "black" if is_open else "grey", 1.2)
+    pos = info["nav_pos"]
+    for a, b in info["nav_edges"]:
+        pa, pb = pos[a], pos[b]
+        ax.plot([pa[0] - 0.5, pb[0] - 0.5], [pa[1] - 0.5, pb[1] - 0.5], "-", color="0.4", lw=0.5)
+    if info.get("door") is not None:
+        d = info["door"]
+        ax.plot(d[0] - 0.5, d[1] - 0.5, "D", color="red", ms=5)
+
+
+def _draw_completion(ax, snap) -> None:
+    """Row 4 of Frontier NN: the accumulated map, the completion's free cells over it, the frontiers."""
+    ax.imshow(map_image(snap.grid), interpolation="nearest")
+    comp = snap.info["completion"]
+    over = np.zeros(comp.shape + (4,))
+    over[(comp == 1) & (snap.grid == 0)] = (0.2, 0.6, 1.0, 0.45)
+    ax.imshow(over, interpolation="nearest")
+    if snap.candidates:
+        c = np.array(snap.candidates)
+        ax.scatter(c[:, 1], c[:, 0], s=10, c="tab:orange", lw=0)
+
+
+def _draw_column(axes, col: int, snap, kind: str, world, trail: np.ndarray, k: int) -> None:
+    """One measurement update ``k`` (snapshot ``snap``), the five rows."""
+    _draw_inputs(axes, col, snap.info)
+    ax = axes[3, col]
+    if kind == "topo":
+        _draw_graph_plan(ax, snap.info)
+    else:
+        _draw_completion(ax, snap)
+    if snap.path is not None:
+        ax.plot(snap.path[:, 1], snap.path[:, 0], "-", color="tab:blue", lw=1.0)
+    if snap.goal is not None:
+        ax.plot(snap.goal[1], snap.goal[0], "*", color="red", ms=9)
+    ax.plot(snap.pose[1], snap.pose[0], "o", color="purple", ms=5)
+    ax = axes[4, col]
+    ax.imshow(map_image(world.occupancy), interpolation="nearest")
+    ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=6)
+    ax.plot(snap.pose[1], snap.pose[0], "o", color="purple", ms=5)
+    axes[0, col].set_title(f"update {snap.update}", fontsize=8)
+
+
+def _draw_final(axes, final_graph, world, trail: np.ndarray) -> None:
+    """The last column: the final graph (exact rooms in red) above the ground truth with the whole trail."""
+    for r in range(3):
+        axes[r, -1].axis("off")
+    ax = axes[3, -1]
+    ax.imshow(map_image(final_graph.render(world.occupancy.shape)), interpolation="nearest")
+    for r in final_graph.rooms.values():
+        _rect(ax, r.box, "red" if r.exact else "tab:orange", 0.9)
+    ax.set_title("final map", fontsize=8)
+    ax = axes[4, -1]
+    ax.imshow(map_image(world.occupancy), interpolation="nearest")
+    ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
+
+
+def _label(fig, axes, kind: str, result) -> None:
+    labels = (["graph as map" if kind == "topo" else "accumulated map", "scan", "predicted boxes",
+               "plan" if kind == "topo" else "completion + frontiers", "ground truth"])
+    for r, lab in enumerate(labels):
+        axes[r, 0].set_ylabel(lab, fontsize=8)
+    for a in axes.flat:
+        a.set_xticks([])
+        a.set_yticks([])
+    fig.suptitle(f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
+                 f"stop: {result.stop_reason}", fontsize=9)
 
 
 def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_graph=None) -> Path:
@@ -58,83 +159,12 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     ncol = len(idx) + (final_graph is not None)
     fig, axes = plt.subplots(rows, ncol, figsize=(2.3 * ncol, 2.3 * rows), dpi=100, squeeze=False)
     trail = np.array(result.poses)
-    s_crop = 128
     for col, k in enumerate(idx):
-        s = snaps[k]
-        info = s.info
-        x = info["inputs"]
-        _signed(axes[0, col], x[0])
-        _signed(axes[1, col], x[1])
-        ax = axes[2, col]
-        _signed(ax, 0.5 * x[0] + x[1])
-        for n, b in enumerate(info.get("pred_rooms", [])):
-            _rect(ax, b, ROOM_COLORS[n % len(ROOM_COLORS)], 1.4, scale=s_crop)
-        for b in info.get("pred_doors", []):
-            _rect(ax, b, "black", 1.6, scale=s_crop)
-        ax = axes[3, col]
-        if kind == "topo":
-            ax.imshow(map_image(info["render"]), interpolation="nearest")
-            rooms = info["rooms"]
-            for gi, grp in enumerate(info["groups"]):
-                for bid in grp:
-                    color = ROOM_COLORS[gi % len(ROOM_COLORS)]
-                    _rect(ax, rooms[bid], color, 1.0)
-                    if info["visited"][gi]:
-                        _rect(ax, rooms[bid], color, 0, fill=True, alpha=0.25)
-            for bb, _, is_open in info["doors"].values():
-                _rect(ax, bb, "black" if is_open else "grey", 1.2)
-            pos = info["nav_pos"]
-            for a, b in info["nav_edges"]:
-                pa, pb = pos[a], pos[b]
-                ax.plot([pa[0] - 0.5, pb[0] - 0.5], [pa[1] - 0.5, pb[1] - 0.5], "-", color="0.4", lw=0.5)
-            if info.get("door") is not None:
-                d = info["door"]
-                ax.plot(d[0] - 0.5, d[1] - 0.5, "D", color="red", ms=5)
-        else:
-            ax.imshow(map_image(s.grid), interpolation="nearest")
-            comp = info["completion"]
-            over = np.zeros(comp.shape + (4,))
-            over[(comp == 1) & (s.grid == 0)] = (0.2, 0.6, 1.0, 0.45)
-            ax.imshow(over, interpolation="nearest")
-            if s.candidates:
-                c = np.array(s.candidates)
-                ax.scatter(c[:, 1], c[:, 0], s=10, c="tab:orange", lw=0)
-        if s.path is not None:
-            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.0)
-        if s.goal is not None:
-            ax.plot(s.goal[1], s.goal[0], "*", color="red", ms=9)
-        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=5)
-        ax = axes[4, col]
-        ax.imshow(map_image(world.occupancy), interpolation="nearest")
-        ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=6)
-        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=5)
-        axes[0, col].set_title(f"update {s.update}", fontsize=8)
+        _draw_column(axes, col, snaps[k], kind, world, trail, k)
     if final_graph is not None:
-        for r in range(3):
-            axes[r, -1].axis("off")
-        ax = axes[3, -1]
-        ax.imshow(map_image(final_graph.render(world.occupancy.shape)), interpolation="nearest")
-        for r in final_graph.rooms.values():
-            _rect(ax, r.box, "red" if r.exact else "tab:orange", 0.9)
-        ax.set_title("final map", fontsize=8)
-        ax = axes[4, -1]
-        ax.imshow(map_image(world.occupancy), interpolation="nearest")
-        ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
-    labels = (["graph as map" if kind == "topo" else "accumulated map", "scan", "predicted boxes",
-               "plan" if kind == "topo" else "completion + frontiers", "ground truth"])
-    for r, lab in enumerate(labels):
-        axes[r, 0].set_ylabel(lab, fontsize=8)
-    for a in axes.flat:
-        a.set_xticks([])
-        a.set_yticks([])
-    fig.suptitle(f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
-                 f"stop: {result.stop_reason}", fontsize=9)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+        _draw_final(axes, final_graph, world, trail)
+    _label(fig, axes, kind, result)
+    return _save(fig, plt, out)
 
 
 def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
@@ -160,9 +190,4 @@ def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
             ax.set_xticklabels([(labels or {}).get(n, n) for n in names], rotation=30, ha="right", fontsize=7)
         ax.set_title(title, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return _save(fig, plt, out)

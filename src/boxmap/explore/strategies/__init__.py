@@ -29,6 +29,11 @@ DEFAULT_STRATEGIES = ("greedy", "rh", "frontier", "frontier_nn", "hybrid", "orac
 NEEDS_MODEL = frozenset({"greedy", "rh", "frontier_nn", "hybrid"})
 """Strategies that run the trained network."""
 
+CLASSES = {"greedy": GreedyStrategy, "rh": RHStrategy, "frontier": FrontierStrategy,
+           "frontier_nn": FrontierNNStrategy, "hybrid": HybridStrategy, "oracle": OracleStrategy,
+           "greedy_gt": GreedyStrategy, "rh_gt": RHStrategy}
+"""The dataclass of each strategy name (its fields: the strategy's settings)."""
+
 LABELS = {
     "greedy": "BoxMap Greedy (C1)",
     "rh": "BoxMap RH (C2)",
@@ -61,6 +66,7 @@ def make_strategy(name: str, predictor=None, **kw):
 
 
 __all__ = [
+    "CLASSES",
     "DEFAULT_STRATEGIES",
     "LABELS",
     "MEMORY_CLASS",

@@ -1,0 +1,24 @@
+# BoxMap Greedy (C1), boxmap.explore.strategies.GreedyStrategy: the nearest unvisited room on the nav graph.
+# The settings of every graph strategy (rh and hybrid start from these). Their topo_kwargs and
+# refine_kwargs are the mapping/ and refine/ groups; the predictor comes from eval.predictor.
+planner: greedy            # greedy (nearest room) | rh (first room of the shortest tour)
+input_mode: graph          # network channel 0: graph (rendered graph) | occupancy (accumulated map)
+alpha: 0.8                 # room position between its centroid (0) and its entry door (1)
+max_frontier_tries: 2      # frontier fallback goals per room
+revisit_px: 2.0            # cells this near a past measurement are no goals
+max_exact: 12              # rooms up to which the tour is exact (Held-Karp), else nearest neighbour
+seen_share: 0.8            # a box of an entered multi-box room is visited once this share is known free
+refine: true               # snap the network's rooms and doors onto the measured map
+exact_visited: true        # rooms measured whole count as visited
+junction_goals: true       # measure an L/T room where its boxes cross
+frontier_near_px: 8.0      # the frontier fallback only takes frontiers this near the room (null: any)
+finish_frontiers: true     # with no room left, look at the open frontiers before stopping
+tour_frontiers: true       # open frontiers compete with the rooms during the tour
+tour_frontier_weight: 1.0  # ... at this weight on their path length
+finish_min_frontier: 5     # frontier length (cells) that counts
+finish_lam: 0.05           # information-gain weight of the finishing frontiers' reward
+finish_known_share: 0.95   # a room box hides its frontiers once this share of it is known
+finish_edge_px: 0.0        # frontiers this far inside a room box's edge still count
+final_refine: true         # the final map is the graph checked once against the accumulated map
+final_kwargs: {}           # keywords of TopoGraph.consolidated
+memory: graph              # what M1 counts: graph | grid
