@@ -12,8 +12,7 @@ Refresh: rollouts must come from the model being trained, not the one it started
 to fix errors it no longer makes. The training process writes its current weights to ``weights_path``
 every ``refresh_every`` steps (:class:`RolloutWeights` callback); each data worker checks the file's
 modification time before every episode and reloads when it changed. Every 200 steps by default: a
-reload costs ~20 ms per worker, an episode about 0.1-0.3 s, and the model moves little in 200 steps at
-fine-tuning learning rates.
+reload is cheap next to an episode, and the model moves little in 200 steps at fine-tuning learning rates.
 """
 
 from __future__ import annotations
