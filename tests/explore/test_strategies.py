@@ -92,7 +92,7 @@ class BogusPredictor(OraclePredictor):
 
     def predict(self, inputs, pose_rc):
         p = super().predict(inputs, pose_rc)
-        from boxmap.mapping.topo import world_to_crop
+        from boxmap.world.grid import world_to_crop
 
         extra = np.clip(world_to_crop(np.array([[0.0, 0.0, 3.0, 3.0]]), pose_rc), 0, 1).astype(np.float32)
         p.room_boxes = np.concatenate([p.room_boxes, extra])
@@ -183,7 +183,7 @@ def test_open_frontiers_are_the_ones_the_graph_does_not_explain():
         return sorted(int(f.goal[1]) for f in s.open_frontiers(grid, **kw))
 
     assert len(goals()) == 2  # no rooms in the graph: both frontiers are open
-    a = s.topo._add_room([5, 5, 35, 35])  # 98% of it known: the shadow is a shadow
+    a = s.topo.add_room([5, 5, 35, 35])  # 98% of it known: the shadow is a shadow
     assert goals() == [49]
     s.topo.rooms[a].box = np.array([5.0, 5, 45, 35])  # a box drawn over unseen space hides nothing
     s.topo.rooms[a].exact = False
@@ -204,7 +204,7 @@ def test_a_frontier_at_the_laser_range_stays_open_under_a_box():
     grid[10:70, 10:70] = FREE  # open space seen from (40, 40) as far as a 30 px laser reaches
     s = GreedyStrategy(predictor="oracle")
     s.topo = TopoGraph(grid.shape)
-    s.topo._add_room([10, 10, 71, 71])  # a box 97% known: its frontiers look like shadows ...
+    s.topo.add_room([10, 10, 71, 71])  # a box 97% known: its frontiers look like shadows ...
     assert s.open_frontiers(grid) == []
     assert s.open_frontiers(grid, poses=[(40, 40)], range_px=60.0) == []  # (seen from near: shadows)
     assert len(s.open_frontiers(grid, poses=[(40, 40)], range_px=30.0)) == 1  # ... the laser ran out

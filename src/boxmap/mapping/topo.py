@@ -72,15 +72,7 @@ import networkx as nx
 import numpy as np
 
 from boxmap.geometry.conventions import GAMMA_PX
-from boxmap.geometry.pixel_boxes import (  # noqa: F401 - re-exported for old callers: import from pixel_boxes
-    box_area_np,
-    box_cells,
-    box_center,
-    intersection_np,
-    iou_np,
-    point_box_distance,
-    point_in_box,
-)
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.mapping import consolidate, topo_checks
 from boxmap.mapping.snapping import snap_box
 from boxmap.mapping.topo_nodes import DoorBox, RoomBox
@@ -95,14 +87,7 @@ from boxmap.mapping.topo_update import (
     predicted_rooms,
     room_ids,
 )
-from boxmap.world.grid import (  # noqa: F401 - crop_to_world, world_to_crop re-exported for old callers
-    CROP_SIZE,
-    FREE,
-    OCCUPIED,
-    UNKNOWN,
-    crop_to_world,
-    world_to_crop,
-)
+from boxmap.world.grid import CROP_SIZE, FREE, OCCUPIED, UNKNOWN
 from boxmap.world.raster import tsdf_from_occupancy
 
 __all__ = ["DoorBox", "RoomBox", "TopoGraph"]
@@ -146,7 +131,6 @@ class TopoGraph:
         )
         return k
 
-    _add_room = add_room  # old name, used by tests/explore
 
     def add_door(self, box, rooms, score=1.0) -> int:
         """Store a door box between room ids ``rooms`` under a new id, which it returns."""
