@@ -1,6 +1,6 @@
 """Parametric TSDFs of boxes (paper eq. 2-4) and door diamonds, batched and differentiable in torch.
 
-Conventions (DESIGN.md):
+Conventions (docs/design.md):
 
 * Boxes are ``(x0, y0, x1, y1)`` normalised to ``[0, 1]`` over the pixel grid (x along columns), so a box
   covers pixels ``u in [x0 * W, x1 * W)`` and ``v in [y0 * H, y1 * H)`` in continuous pixel coordinates.
