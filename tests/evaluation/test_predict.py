@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
+from boxmap.configs import compose
 from boxmap.errors import BoxMapError
 from boxmap.model.weights import Predictor, export_weights, load_net
-from boxmap.train import CONF_DIR, train
+from boxmap.training.run import train
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +25,7 @@ def ckpt(tmp_path_factory):
         "model.net.num_encoder_layers=1",
         "model.net.num_decoder_layers=1",
     ]
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        train(compose("config", overrides=over))
+    train(compose("config", over))
     return tmp / "train" / "smoke" / "checkpoints" / "last.ckpt"
 
 

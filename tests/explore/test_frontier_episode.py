@@ -7,12 +7,11 @@ from boxmap.explore.__main__ import main as explore_main
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.strategies.frontier import FrontierStrategy
 from boxmap.world.generate import generate
-from boxmap.world.raster import rasterize
 
 
 @pytest.fixture(scope="module")
-def world():
-    return rasterize(generate(3, 5))
+def world(world_of):
+    return world_of(3, 5)
 
 
 def test_frontier_episode_explores_the_plan(world):

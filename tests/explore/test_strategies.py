@@ -13,12 +13,11 @@ from boxmap.mapping import build_nav
 from boxmap.mapping.predictors import NullPredictor, OraclePredictor
 from boxmap.mapping.topo import TopoGraph
 from boxmap.world.generate import generate
-from boxmap.world.raster import rasterize
 
 
 @pytest.fixture(scope="module")
-def world():
-    return rasterize(generate(1_100_001, 5))
+def world(world_of):
+    return world_of(1_100_001, 5)
 
 
 def rooms_measured(world, res) -> set:

@@ -7,13 +7,11 @@ from boxmap.geometry.pixel_boxes import box_center
 from boxmap.mapping import ROBOT, build_nav
 from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.topo import TopoGraph
-from boxmap.world.generate import generate
-from boxmap.world.raster import rasterize
 
 
 @pytest.fixture(scope="module")
-def topo():
-    w = rasterize(generate(1_100_000, 5))
+def topo(world_of):
+    w = world_of(1_100_000, 5)
     t = TopoGraph(w.occupancy.shape)
     t.update(OraclePredictor(w).predict(None, (40, 50)), (40, 50), check_map=w.occupancy)
     return w, t

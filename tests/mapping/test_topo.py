@@ -26,8 +26,8 @@ def crop_pred(world_rooms, pose, world_doors=(), door_rooms=()):
 
 
 @pytest.fixture(scope="module")
-def world():
-    return rasterize(generate(1_100_000, 5))
+def world(world_of):
+    return world_of(1_100_000, 5)
 
 
 def test_crop_world_round_trip():

@@ -1,14 +1,12 @@
-"""Fixtures of the model tests: tiny synthetic floorplans rasterised onto a 128 x 128 crop as BoxMap targets
-(``synthetic_batch``), and the loss weights of ``conf/loss/matched.yaml`` (``loss_weights``)."""
+"""Fixtures of the model tests: tiny synthetic floorplans rasterised onto a 128 x 128 crop as BoxMap
+targets (``synthetic_batch``)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import torch
-from omegaconf import OmegaConf
 
-from boxmap.configs import compose
 from boxmap.world.floorplan import Box, Door, Floorplan, Room
 from boxmap.world.grid import GridSpec, occupancy_to_channel
 from boxmap.world.raster import rasterize
@@ -66,8 +64,3 @@ def make_batch(n: int = 4, seed: int = 0, gamma_px: float = 4.0):
 def synthetic_batch():
     """:func:`make_batch`: ``synthetic_batch(n, seed, gamma_px) -> (x, targets)``."""
     return make_batch
-
-
-@pytest.fixture(scope="session")
-def loss_weights() -> dict[str, float]:
-    return OmegaConf.to_container(compose("config").loss.weights)

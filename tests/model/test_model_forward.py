@@ -7,21 +7,11 @@ from boxmap.configs import net_kwargs
 from boxmap.geometry.boxes import room_adjacency
 from boxmap.model import BoxMapNet, count_parameters, reference_boxes
 
-TINY = dict(
-    backbone_channels=(8, 8, 16, 16),
-    d_model=32,
-    nhead=4,
-    num_encoder_layers=1,
-    num_decoder_layers=2,
-    dim_feedforward=32,
-    num_queries=5,
-)
-
 
 @pytest.mark.parametrize("decoder", ["detr", "paper"])
-def test_forward_shapes(decoder):
+def test_forward_shapes(decoder, tiny_net_kwargs):
     torch.manual_seed(0)
-    net = BoxMapNet(**TINY, decoder=decoder).eval()
+    net = BoxMapNet(**tiny_net_kwargs, decoder=decoder).eval()
     x = torch.randn(3, 2, 128, 128)
     with torch.no_grad():
         out = net(x)
@@ -50,19 +40,19 @@ def test_forward_shapes(decoder):
         torch.testing.assert_close(one[k][0], out[k][1], atol=1e-5, rtol=1e-5)
 
 
-def test_decoder_variants_structure():
-    detr = BoxMapNet(**TINY, decoder="detr").transformer.decoder
-    paper = BoxMapNet(**TINY, decoder="paper").transformer.decoder
+def test_decoder_variants_structure(tiny_net_kwargs):
+    detr = BoxMapNet(**tiny_net_kwargs, decoder="detr").transformer.decoder
+    paper = BoxMapNet(**tiny_net_kwargs, decoder="paper").transformer.decoder
     assert all(layer.self_attn is not None and layer.cross_attn is not None for layer in detr)
     assert paper[0].cross_attn is not None and paper[0].self_attn is None
     assert all(layer.cross_attn is None and layer.self_attn is not None for layer in paper[1:])
     with pytest.raises(ValueError):
-        BoxMapNet(**TINY, decoder="nope")
+        BoxMapNet(**tiny_net_kwargs, decoder="nope")
 
 
-def test_gradients_reach_every_parameter():
+def test_gradients_reach_every_parameter(tiny_net_kwargs):
     torch.manual_seed(1)
-    net = BoxMapNet(**TINY, dropout=0.0, detach_door_frame=False)
+    net = BoxMapNet(**tiny_net_kwargs, dropout=0.0, detach_door_frame=False)
     out = net(torch.randn(2, 2, 128, 128))
     loss = sum(v.float().sum() for k, v in out.items() if v.is_floating_point() and k != "door_logits")
     loss.backward()
@@ -70,8 +60,8 @@ def test_gradients_reach_every_parameter():
     assert not missing, missing
 
 
-def test_spread_query_init_starts_on_a_grid():
-    net = BoxMapNet(**{**TINY, "num_queries": 4}, query_init="spread").eval()
+def test_spread_query_init_starts_on_a_grid(tiny_net_kwargs):
+    net = BoxMapNet(**{**tiny_net_kwargs, "num_queries": 4}, query_init="spread").eval()
     with torch.no_grad():
         out = net(torch.zeros(2, 2, 128, 128))
     want = torch.tensor(
@@ -98,9 +88,9 @@ def test_model_sizes_of_the_configs():
         assert paper_kw[key] == small_kw[key], key
 
 
-def test_aux_outputs_only_in_training_and_the_last_layer_is_the_output():
+def test_aux_outputs_only_in_training_and_the_last_layer_is_the_output(tiny_net_kwargs):
     torch.manual_seed(0)
-    net = BoxMapNet(**{**TINY, "num_decoder_layers": 3}, aux_outputs=True)
+    net = BoxMapNet(**{**tiny_net_kwargs, "num_decoder_layers": 3}, aux_outputs=True)
     x = torch.randn(2, 2, 128, 128)
     net.train()
     out = net(x)

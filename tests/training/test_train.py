@@ -5,35 +5,18 @@ from pathlib import Path
 import hydra
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
-from boxmap.train import CONF_DIR, train
+from boxmap.training.run import train
 
 EXPERIMENTS = sorted(p.stem for p in Path(CONF_DIR, "experiment").glob("*.yaml"))
-TINY = [
-    "data.batch_size=2",
-    "data.num_workers=0",
-    "data.n_rooms=[3,3]",
-    "data.explore.max_updates=3",
-    "data.train.n_plans=2",
-    "data.val.n_plans=1",
-    "data.val.length=2",
-    "data.test.n_plans=1",
-    "data.test.length=2",
-]
-
-
-def cfg_for(tmp_path, *overrides):
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return compose("config", overrides=[f"paths.output_dir={tmp_path}", *TINY, *overrides])
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
-def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment):
-    cfg = cfg_for(
-        tmp_path,
+def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment, train_cfg):
+    cfg = train_cfg(
         f"experiment={experiment}",
         "+trainer.fast_dev_run=1",
         "logger=none",
@@ -60,7 +43,7 @@ def test_every_experiment_composes_and_runs_fast_dev_run(tmp_path, experiment):
     assert metrics["global_step"] == 1
 
 
-def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
+def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path, train_cfg):
     over = [
         "experiment=smoke",
         "trainer.max_steps=4",
@@ -68,7 +51,7 @@ def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
         "callbacks.model_checkpoint.every_n_train_steps=2",
         "model.image_every_n_steps=2",
     ]
-    m1 = train(cfg_for(tmp_path, *over))
+    m1 = train(train_cfg(*over))
     run = tmp_path / "train" / "smoke"
     assert m1["global_step"] == 4
     assert (run / "checkpoints" / "last.ckpt").is_file()
@@ -83,15 +66,15 @@ def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path):
         tags |= set(acc.Tags().get("scalars", []))
     assert {"val/room_f1", "val/door_f1", "val/room_f1_refined", "val/door_f1_refined"} <= tags
     # a killed run resumes where it stopped: train on to 6
-    m2 = train(cfg_for(tmp_path, *over[:1], "trainer.max_steps=6", *over[2:], "ckpt_path=last"))
+    m2 = train(train_cfg(*over[:1], "trainer.max_steps=6", *over[2:], "ckpt_path=last"))
     assert m2["global_step"] == 6
     ck = torch.load(run / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert ck["global_step"] == 6
     # a finished run resumed trains max_steps more
-    m3 = train(cfg_for(tmp_path, *over[:1], "trainer.max_steps=2", *over[2:], "ckpt_path=last"))
+    m3 = train(train_cfg(*over[:1], "trainer.max_steps=2", *over[2:], "ckpt_path=last"))
     assert m3["global_step"] == 8
 
 
-def test_missing_checkpoint_is_a_clear_error(tmp_path):
+def test_missing_checkpoint_is_a_clear_error(tmp_path, train_cfg):
     with pytest.raises(BoxMapError, match="checkpoint not found"):
-        train(cfg_for(tmp_path, "experiment=smoke", "ckpt_path=last", "run_name=nothing-here"))
+        train(train_cfg("experiment=smoke", "ckpt_path=last", "run_name=nothing-here"))
