@@ -113,11 +113,11 @@ def test_predictor_kinds_and_a_bad_one():
 
 
 def test_strategy_settings_come_from_the_groups_and_overrides(tmp_path):
-    from boxmap.evaluation.run import _strategy_kwargs
+    from boxmap.evaluation.run import strategy_kwargs_of
 
     e = cfg(tmp_path, "+eval.strategy_kwargs.greedy.final_refine=false", "eval.strategies_cfg.rh.alpha=0.6",
             "eval.mapping.iou_match=0.4").eval
-    kw = _strategy_kwargs(e, ["greedy", "rh", "frontier"])
+    kw = strategy_kwargs_of(e, ["greedy", "rh", "frontier"])
     assert kw["greedy"]["final_refine"] is False and kw["rh"]["final_refine"] is True  # the README's form
     assert (kw["greedy"]["alpha"], kw["rh"]["alpha"]) == (0.8, 0.6)
     assert kw["greedy"]["topo_kwargs"]["iou_match"] == kw["rh"]["topo_kwargs"]["iou_match"] == 0.4

@@ -18,7 +18,7 @@ def _container(node) -> dict:
     return OmegaConf.to_container(node, resolve=True) if node is not None else {}
 
 
-def _strategy_kwargs(e, strategies) -> dict[str, dict]:
+def strategy_kwargs_of(e, strategies) -> dict[str, dict]:
     """Per strategy, its keywords (:func:`boxmap.explore.settings.strategy_settings`) from
     ``eval.strategies_cfg``, ``eval.mapping``, ``eval.refine`` and ``eval.strategy_kwargs``; every
     strategy named in ``eval.strategy_kwargs`` is checked, run or not."""
@@ -35,7 +35,7 @@ def evaluate(cfg) -> dict:
     bad = [s for s in strategies if s not in STRATEGIES]
     if bad:
         raise BoxMapError(f"unknown strategies {bad} (known: {', '.join(STRATEGIES)})")
-    skw = _strategy_kwargs(e, strategies)
+    skw = strategy_kwargs_of(e, strategies)
     needs = any(s in NEEDS_MODEL for s in strategies)
     kind = str(e.get("predictor", "model"))
     workers = int(e.get("workers", 1) or 1)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boxmap.explore.plots import _pick, map_image, progression_figure
+from boxmap.explore.plots import map_image, progression_figure, spread_indices
 
 ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                "tab:olive", "tab:cyan", "gold"]
@@ -154,7 +154,7 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
         return progression_figure(result, world, out)
     plt = _plt()
     drawable = [k for k, s in enumerate(snaps) if s.info]  # the last update of a capped episode has none
-    idx = [drawable[i] for i in _pick(len(drawable), max_cols)]
+    idx = [drawable[i] for i in spread_indices(len(drawable), max_cols)]
     rows = 5
     ncol = len(idx) + (final_graph is not None)
     fig, axes = plt.subplots(rows, ncol, figsize=(2.3 * ncol, 2.3 * rows), dpi=100, squeeze=False)

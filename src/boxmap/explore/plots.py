@@ -19,7 +19,8 @@ def map_image(grid: np.ndarray) -> np.ndarray:
     return img
 
 
-def _pick(n: int, k: int) -> list[int]:
+def spread_indices(n: int, k: int) -> list[int]:
+    """Up to ``k`` indices of ``range(n)`` spread evenly, first and last included."""
     if n <= k:
         return list(range(n))
     return sorted(set(np.linspace(0, n - 1, k).round().astype(int).tolist()))
@@ -33,7 +34,7 @@ def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> 
     import matplotlib.pyplot as plt
 
     snaps = result.snapshots
-    idx = _pick(len(snaps), max_panels)
+    idx = spread_indices(len(snaps), max_panels)
     n = len(idx) + 1
     cols = min(n, 4)
     rows = int(np.ceil(n / cols))
