@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boxmap.explore.plots import map_image, progression_figure, spread_indices
+from boxmap.explore.plots import map_image, progression_figure, save_figure, spread_indices
 
 ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                "tab:olive", "tab:cyan", "gold"]
@@ -41,15 +41,6 @@ def _rect(ax, b, color, lw=1.2, fill=False, alpha=1.0, scale=1.0):
     u0, v0, u1, v1 = (float(v) * scale for v in b)
     ax.add_patch(Rectangle((u0 - 0.5, v0 - 0.5), u1 - u0, v1 - v0, fill=fill, edgecolor=color,
                            facecolor=color if fill else "none", lw=lw, alpha=alpha))
-
-
-def _save(fig, plt, out: str | Path) -> Path:
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
 
 
 def _draw_inputs(axes, col: int, info: dict, s_crop: int = 128) -> None:
@@ -164,7 +155,7 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     if final_graph is not None:
         _draw_final(axes, final_graph, world, trail)
     _label(fig, axes, kind, result)
-    return _save(fig, plt, out)
+    return save_figure(fig, plt, out)
 
 
 def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
@@ -190,4 +181,4 @@ def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
             ax.set_xticklabels([(labels or {}).get(n, n) for n in names], rotation=30, ha="right", fontsize=7)
         ax.set_title(title, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    return _save(fig, plt, out)
+    return save_figure(fig, plt, out)

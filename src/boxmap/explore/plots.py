@@ -70,6 +70,11 @@ def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> 
         f"coverage {result.coverage:.1%}, stop: {result.stop_reason}",
         fontsize=9,
     )
+    return save_figure(fig, plt, out)
+
+
+def save_figure(fig, plt, out: str | Path) -> Path:
+    """Lay ``fig`` out, write it to ``out`` (folders made), close it; returns the path."""
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
