@@ -16,19 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from boxmap.explore.plots import map_image, progression_figure, save_figure, spread_indices
+from boxmap.explore.plots import map_image, progression_figure, pyplot, save_figure, spread_indices
 
 ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                "tab:olive", "tab:cyan", "gold"]
-
-
-def _plt():
-    import matplotlib  # deferred: matplotlib is only needed to draw, and must get the Agg backend first
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _signed(ax, x):
@@ -143,7 +134,7 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     kind = snaps[0].info.get("kind") if snaps and snaps[0].info else None
     if kind not in ("topo", "frontier_nn"):
         return progression_figure(result, world, out)
-    plt = _plt()
+    plt = pyplot()
     drawable = [k for k, s in enumerate(snaps) if s.info]  # the last update of a capped episode has none
     idx = [drawable[i] for i in spread_indices(len(drawable), max_cols)]
     rows = 5
@@ -164,7 +155,7 @@ def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
 
     ``values[strategy] = {"steps": [...], "updates": [...]}``.
     """
-    plt = _plt()
+    plt = pyplot()
     names = [n for n in values if values[n]["steps"]]
     fig, axes = plt.subplots(1, 2, figsize=(max(6, 1.4 * len(names) * 2), 3.6), dpi=110)
     for ax, key, title in zip(axes, ("steps", "updates"), ("(a) total steps", "(b) measurement updates"),

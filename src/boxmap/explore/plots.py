@@ -28,11 +28,7 @@ def spread_indices(n: int, k: int) -> list[int]:
 
 def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> Path:
     """Write a PNG with a panel per update (chosen evenly when there are many) and a ground-truth panel."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     snaps = result.snapshots
     idx = spread_indices(len(snaps), max_panels)
     n = len(idx) + 1
@@ -81,3 +77,13 @@ def save_figure(fig, plt, out: str | Path) -> Path:
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (files only, no screen)."""
+    import matplotlib  # deferred: matplotlib is only needed to draw, and must get the Agg backend first
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
