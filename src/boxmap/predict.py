@@ -1,4 +1,4 @@
-"""``python -m boxmap.predict {export,info,score}``: export, inspect or score BoxMap model weights."""
+"""``python -m boxmap.predict {export,info,score,show}``: export, inspect, score or picture BoxMap weights."""
 
 from __future__ import annotations
 
@@ -11,60 +11,80 @@ from pathlib import Path
 import torch
 
 from boxmap import cli
+from boxmap.evaluation.prediction_figure import crop_predictions, prediction_figure
 from boxmap.evaluation.score import score
-from boxmap.model.weights import default_weights_path, export_weights, load_net
+from boxmap.model.weights import default_weights_path, export_weights, load_net, weights_path_of
+
+WEIGHTS_HELP = "weights or checkpoint (default: the shipped model)"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    p = cli.parser("python -m boxmap.predict", "Export, inspect or score BoxMap model weights.")
+def build_parser() -> argparse.ArgumentParser:
+    p = cli.parser("python -m boxmap.predict", "Export, inspect, score or picture BoxMap model weights.")
     sub = p.add_subparsers(dest="cmd", required=True)
-    e = sub.add_parser(
-        "export",
-        help="weights-only file from a Lightning checkpoint",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    e = sub.add_parser("export", help="weights-only file from a Lightning checkpoint", formatter_class=fmt)
     e.add_argument("ckpt", help="Lightning checkpoint (.ckpt)")
     e.add_argument("--out", required=True, help="output weights file (.pt)")
     e.add_argument("--card", help="JSON file of model-card facts to embed")
     i = sub.add_parser("info", help="print what a weights file or checkpoint holds")
-    i.add_argument("path", nargs="?", help="weights or checkpoint (default: the shipped model)")
+    i.add_argument("path", nargs="?", help=WEIGHTS_HELP)
     c = sub.add_parser(
-        "score",
-        help="room and door F1 on held-out crops, raw and refined on the measured map (JSON)",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "score", help="room and door F1 on held-out crops, raw and refined on the measured map (JSON)",
+        formatter_class=fmt,
     )
-    c.add_argument("path", nargs="?", help="weights or checkpoint (default: the shipped model)")
+    c.add_argument("path", nargs="?", help=WEIGHTS_HELP)
     c.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
     c.add_argument("--plans", type=int, default=16, help="generated plans of the split")
     c.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
-    args = p.parse_args(argv)
-    if args.cmd == "score":
-        torch.set_num_threads(1)
-        res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress)
-        text = json.dumps(res, indent=1)
-        if args.out:
-            Path(args.out).write_text(text + "\n")
-        print(text)
-        return 0
-    if args.cmd == "export":
-        card = json.loads(Path(args.card).read_text()) if args.card else None
-        out = export_weights(args.ckpt, args.out, card)
-        print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
-    else:
-        net, gamma = load_net(args.path)
-        n = sum(p.numel() for p in net.parameters())
-        print(
-            json.dumps(
-                {
-                    "path": str(args.path or default_weights_path()),
-                    "parameters": n,
-                    "gamma_px": gamma,
-                    "num_queries": net.num_queries,
-                }
-            )
-        )
+    s = sub.add_parser(
+        "show", help="figure of held-out crops: input, ground-truth and predicted TSDF, boxes (PNG)",
+        formatter_class=fmt,
+    )
+    s.add_argument("path", nargs="?", help=WEIGHTS_HELP)
+    s.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
+    s.add_argument("--crops", type=int, default=4, help="crops (rows of the figure)")
+    s.add_argument("--out", required=True, help="output PNG")
+    return p
+
+
+def _score(args) -> None:
+    torch.set_num_threads(1)
+    res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress)
+    text = json.dumps(res, indent=1)
+    if args.out:
+        Path(args.out).write_text(text + "\n")
+    print(text)
+
+
+def _show(args) -> None:
+    torch.set_num_threads(1)
+    rows, gamma = crop_predictions(args.path, args.split, args.crops)
+    title = f"{weights_path_of(args.path).name} on {args.split} crops (frontier-episode measurements)"
+    print(f"wrote {prediction_figure(rows, gamma, args.out, title)}")
+
+
+def _export(args) -> None:
+    card = json.loads(Path(args.card).read_text()) if args.card else None
+    out = export_weights(args.ckpt, args.out, card)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB)")
+
+
+def _info(args) -> None:
+    net, gamma = load_net(args.path)
+    n = sum(p.numel() for p in net.parameters())
+    info = {"path": str(args.path or default_weights_path()), "parameters": n, "gamma_px": gamma,
+            "num_queries": net.num_queries}
+    print(json.dumps(info))
+
+
+COMMANDS = {"score": _score, "show": _show, "export": _export, "info": _info}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    COMMANDS[args.cmd](args)
     return 0
 
 

@@ -7,15 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 from tqdm import tqdm
 
-from boxmap.configs import compose
-from boxmap.data.stream import ExplorationCrops
+from boxmap.evaluation.held_out import held_out_crops
 from boxmap.mapping.refine import measured_of_input, refine_prediction
 from boxmap.model.weights import Predictor, weights_path_of
 from boxmap.objectives.metrics import f1_scores, prediction_counts
-from boxmap.world.plans import PlanSource, split_start
 
 
 def score(
@@ -37,17 +34,7 @@ def score(
     episodes' ``explore`` settings and the ``labels`` (None: the config's) of ``conf/data/stream.yaml``),
     so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run.
     """
-    data = OmegaConf.to_container(compose("config").data, resolve=True)
-    start = split_start(split)
-    seed = {"train": 0, "val": 1, "test": 2}[split] if seed is None else int(seed)
-    n_rooms = tuple(data["n_rooms"] if n_rooms is None else n_rooms)
-    ds = ExplorationCrops(
-        PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms),
-        length=n_crops,
-        seed=seed,
-        explore=data["explore"],
-        labels=data["labels"] if labels is None else labels,
-    )
+    ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels)
     predictor = Predictor.load(path, threshold=threshold)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0
