@@ -29,16 +29,18 @@ def test_writes_every_output_and_a_rerun_skips_finished_episodes(tmp_path, monke
                  "progression_greedy.png", "progression_frontier.png"):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
-    assert s == summary and set(s) == {"strategies", "plans", "n_starts"}
+    assert s == summary and set(s) == {"strategies", "plans", "n_starts", "mode"}
+    assert s["mode"] == "grid"
     assert (s["plans"], s["n_starts"]) == (1, 1)
     for name in ("greedy", "frontier"):
         assert set(s["strategies"][name]) == {"steps", "updates", "memory_bytes", "ssim", "hamming",
-                                              "success", "episodes"}
+                                              "room_recall", "room_precision", "coverage", "episodes"}
         assert s["strategies"][name]["episodes"] == 1
     assert s["strategies"]["greedy"]["memory_bytes"] < s["strategies"]["frontier"]["memory_bytes"]
     rows = list(csv.DictReader(open(out / "episodes.csv")))
     assert [r["strategy"] for r in rows] == ["greedy", "frontier"]
-    assert "BoxMap Greedy (C1)" in (out / "table.md").read_text()
+    table = (out / "table.md").read_text()
+    assert "BoxMap Greedy (grid)" in table and "Occ. Standard (C3, frontier)" in table
 
     calls = []
     monkeypatch.setattr(batch, "run_one", lambda *a, **k: calls.append(a))
@@ -77,7 +79,7 @@ def test_exploration_callback_logs_table_and_figures(tmp_path):
     assert cb.last_summary is None  # first validation: not due
     cb.on_validation_end(trainer, module)
     assert cb.last_summary["strategies"]["frontier"]["episodes"] == 1
-    assert "Occ. Standard (C3)" in cb.last_table
+    assert "Occ. Standard (C3, frontier)" in cb.last_table
     logger.experiment.flush()
     assert list((tmp_path / "tb").rglob("events.out.tfevents.*"))
     assert (tmp_path / "exploration" / "step000007" / "progression_greedy.png").is_file()

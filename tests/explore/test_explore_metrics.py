@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from boxmap.explore.metrics import hamming, ssim, success, tsdf_ssim
+from boxmap.explore.metrics import coverage, hamming, ssim, tsdf_ssim
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 
@@ -33,13 +33,13 @@ def test_ssim_of_identical_maps_is_one():
     assert tsdf_ssim(half, g) < 0.95
 
 
-def test_success_is_the_observed_room_share():
+def test_coverage_is_the_observed_room_share():
     g = gt()
     room_id = np.full(g.shape, -1, np.int16)
     room_id[5:15, 5:15] = 0
     room_id[5:15, 16:25] = 1
     acc = np.full(g.shape, UNKNOWN, np.uint8)
     acc[5:15, 5:15] = FREE
-    assert success(acc, room_id) == 100 / 190
+    assert coverage(acc, room_id) == 100 / 190
     acc[5:15, 16:25] = FREE
-    assert success(acc, room_id) == 1.0
+    assert coverage(acc, room_id) == 1.0

@@ -8,6 +8,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap.errors import BoxMapError
+from boxmap.evaluation.pareto import PARETO_THRESHOLDS, pareto_sweep
 from boxmap.explore.batch import evaluate_plans, make_predictor
 from boxmap.explore.settings import strategy_settings
 from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
@@ -51,8 +52,15 @@ def evaluate(cfg) -> dict:
         plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,
         base_seed=int(e.get("seed", 0)), workers=workers, weights=e.get("weights"),
         threshold=float(e.threshold), kind=kind, progress=bool(e.get("progress", True)),
-        figures=bool(e.get("figures", True)),
+        figures=bool(e.get("figures", True)), mode=str(e.get("mode", "grid")),
     )
     print((out / "table.md").read_text())
     print(f"wrote {out}/summary.json, episodes.csv, table.md, violin.png, progression_*.png")
+    if e.get("pareto", False):  # greedy: network (threshold sweep), no boxes, ground-truth boxes
+        thresholds = [float(t) for t in e.get("pareto_thresholds", PARETO_THRESHOLDS)]
+        pareto_sweep(plans, int(e.n_starts), out, thresholds, weights=e.get("weights"),
+                     progress=bool(e.get("progress", True)), mode=str(e.get("mode", "grid")), explore=explore,
+                     strategy_kwargs=strategy_kwargs_of(e, ["greedy"]), base_seed=int(e.get("seed", 0)),
+                     workers=workers)
+        print(f"wrote {out}/pareto.json, pareto.png")
     return summary

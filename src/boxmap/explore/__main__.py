@@ -16,6 +16,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap import cli
+from boxmap.explore.batch import final_memory_bytes, final_rooms
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.figures import progression_fig4
 from boxmap.explore.metrics import episode_metrics
@@ -80,7 +81,8 @@ def _write(out: Path, res, strategy, world) -> dict:
     """``episode.json`` and ``progression.png`` in ``out``; returns the episode's metrics."""
     out.mkdir(parents=True, exist_ok=True)
     graph, final = final_map(strategy)
-    metrics = episode_metrics(res, world, final)
+    metrics = episode_metrics(res, world, final, final_rooms(strategy, graph, world),
+                              final_memory_bytes(strategy, res))
     (out / "episode.json").write_text(json.dumps({**res.to_json(), "metrics": metrics}, indent=1))
     progression_fig4(res, world, out / "progression.png", final_graph=graph)
     return metrics
@@ -97,9 +99,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)
     metrics = _write(out, res, strategy, world)
+    rooms = "" if metrics["room_recall"] is None else \
+        f"room recall {metrics['room_recall']:.3f}, room precision {metrics['room_precision']:.3f}, "
     print(
-        f"{res.strategy}: {res.steps} steps, {res.updates} updates, coverage {res.coverage:.1%}, "
-        f"SSIM {metrics['ssim']:.3f}, Hamming {metrics['hamming']:.1%}, success {metrics['success']:.3f}, "
+        f"{res.strategy}: {res.steps} steps, {res.updates} updates, free coverage {res.coverage:.1%}, "
+        f"SSIM {metrics['ssim']:.3f}, Hamming {metrics['hamming']:.1%}, {rooms}"
+        f"coverage {metrics['coverage']:.3f}, "
         f"stop {res.stop_reason} -> {out}/episode.json, {out}/progression.png"
     )
     return 0

@@ -19,9 +19,9 @@ from tqdm import tqdm
 from boxmap.errors import BoxMapError
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.figures import progression_fig4, violin_figure
-from boxmap.explore.metrics import episode_metrics
-from boxmap.explore.strategies import LABELS, NEEDS_MODEL, final_map, make_strategy
-from boxmap.explore.summary import details, summarize, table_markdown, write_csv
+from boxmap.explore.metrics import episode_metrics, graph_room_masks, gt_room_masks
+from boxmap.explore.strategies import NEEDS_MODEL, OracleStrategy, final_map, make_strategy
+from boxmap.explore.summary import details, row_labels, summarize, table_markdown, write_csv
 from boxmap.mapping.predictors import ModelPredictor, NullPredictor, load_predictor
 from boxmap.world.raster import rasterize
 
@@ -38,6 +38,23 @@ def episode_path(out: Path, plan: str, j: int, strategy: str) -> Path:
     return out / "episodes" / f"{_safe(plan)}_{j}_{strategy}.json"
 
 
+def final_rooms(strategy, graph, world):
+    """The room masks of the final map (:mod:`boxmap.explore.metrics`): the graph's rooms for the graph
+    strategies, the ground truth's for the oracle (its map is the ground truth), None for a final map
+    without rooms (the frontier methods' accumulated grid)."""
+    if graph is not None:
+        return graph_room_masks(graph, world.occupancy.shape)
+    if isinstance(strategy, OracleStrategy):
+        return gt_room_masks(world.room_id)
+    return None
+
+
+def final_memory_bytes(strategy, result) -> int:
+    """M1 on the map the strategy keeps at the end: its ``memory_bytes()`` asked after :func:`final_map`
+    (the accumulated grid's bytes for a strategy without one)."""
+    return int(strategy.memory_bytes()) if hasattr(strategy, "memory_bytes") else int(result.memory_bytes)
+
+
 def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, explore: dict | None = None,
             strategy_kwargs: dict | None = None, base_seed: int = 0, keep_snapshots: bool = False):
     """One episode -> ``(row, EpisodeResult, final graph)`` (the graph: None but for graph strategies)."""
@@ -47,9 +64,9 @@ def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, exp
     cfg = ExploreConfig(**(explore or {}))
     res = run_episode(world, strat, seed=seed, config=cfg, plan_name=plan_name, keep_snapshots=keep_snapshots)
     graph, final = final_map(strat)
-    m = episode_metrics(res, world, final)
+    m = episode_metrics(res, world, final, final_rooms(strat, graph, world), final_memory_bytes(strat, res))
     row = {"plan": plan_name, "plan_index": k, "start_index": j, "seed": seed, "strategy": strategy, **m,
-           "coverage": float(res.coverage), "stop_reason": res.stop_reason,
+           "free_coverage": float(res.coverage), "stop_reason": res.stop_reason,
            "distance_m": float(res.distance_m),
            "wall_s": float(res.wall_s)}
     return row, res, graph
@@ -140,14 +157,15 @@ def _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_see
 
 def _write_tables(out: Path, ordered: list[dict], summary: dict, strategies) -> Path:
     """``episodes.csv``, ``summary.json``, ``details.json``, ``table.md`` and the violin figure (its path)."""
-    write_csv(ordered, out / "episodes.csv")
+    mode = summary["mode"]
+    write_csv(ordered, out / "episodes.csv", mode)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     det = details(ordered, summary)
     (out / "details.json").write_text(json.dumps(det, indent=1))
     (out / "table.md").write_text(table_markdown(summary, det))
     vals = {s: {m: [r[m] for r in ordered if r["strategy"] == s] for m in ("steps", "updates")}
             for s in strategies}
-    return violin_figure(vals, out / "violin.png", LABELS)
+    return violin_figure(vals, out / "violin.png", row_labels(strategies, mode))
 
 
 def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwargs, base_seed: int,
@@ -172,8 +190,9 @@ def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwar
 def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
                    strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
                    threshold: float = 0.5, kind: str = "model", progress: bool = True,
-                   figures: bool = True) -> tuple[list[dict], dict, dict]:
-    """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given.
+                   figures: bool = True, mode: str = "grid") -> tuple[list[dict], dict, dict]:
+    """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given. ``mode`` (the
+    graph strategies' ``eval.mode``) names the table's rows and is the summary's ``mode`` field.
 
     Returns ``(rows, summary, figures)`` with ``figures = {name: path}`` of the written PNGs.
     """
@@ -195,7 +214,7 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
         _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_seed)
     bar.close()
     ordered = [rows[key] for key in sorted(rows, key=lambda t: (t[0], t[1], strategies.index(t[2])))]
-    summary = summarize(ordered, strategies, len(plans), n_starts)
+    summary = summarize(ordered, strategies, len(plans), n_starts, mode)
     figs: dict[str, Path] = {}
     if out is not None:
         figs["violin"] = _write_tables(out, ordered, summary, strategies)

@@ -1,4 +1,4 @@
-"""Exploration metrics of the paper's Table I and the success rate.
+"""Exploration metrics of the paper's Table I, room recall and precision, and coverage.
 
 * **R1** ``steps``: pixels traversed (cell-to-cell moves, :mod:`boxmap.explore.episode`).
 * **R2** ``updates``: laser measurements integrated (the start counts).
@@ -16,19 +16,31 @@
 * **M3** ``hamming``: share of pixels whose class differs between the final map and the ground truth, with
   two classes, free (FREE) and not free (OCCUPIED or UNKNOWN), counted inside the bounding box of the
   ground truth's free space (the plan's rooms and doors; the raster's wall margin is left out).
-* ``success``: share of the ground-truth room area (pixels of ``Raster.room_id >= 0``) that is known FREE in
-  the accumulated map at the end: what the robot actually observed.
+* ``coverage``: share of the ground-truth room area (pixels of ``Raster.room_id >= 0``) that is known FREE in
+  the accumulated map at the end: what the robot actually observed (a column, not a goal: a predicted map
+  is meant to spare the robot seeing everything).
+* ``room_recall`` / ``room_precision``: share of the ground-truth rooms / of the final map's rooms matched
+  one-to-one at IoU >= 0.5 (:func:`room_match`). A room is the union of its boxes rasterised: ground truth
+  ``Raster.room_id == i``; final map: the boxes of one :meth:`~boxmap.mapping.topo.TopoGraph.room_groups`
+  group (boxes joined without a door), each box's cells by :func:`boxmap.geometry.pixel_boxes.box_cells`
+  (the cells :meth:`~boxmap.mapping.topo.TopoGraph.render` makes free). The matching is Hungarian
+  (:func:`scipy.optimize.linear_sum_assignment`): the most pairs at IoU >= 0.5, ties broken by the larger
+  total IoU. Methods whose final map has no rooms (the frontier methods' occupancy map) get None.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 from skimage.metrics import structural_similarity
 
 from boxmap.geometry.conventions import GAMMA_PX
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.world.grid import FREE
 from boxmap.world.raster import tsdf_from_occupancy
 
+ROOM_IOU = 0.5
+"""IoU at which a final-map room matches a ground-truth room."""
 SSIM_KW = {"data_range": 2.0, "win_size": 7, "gaussian_weights": False}
 
 
@@ -67,7 +79,7 @@ def hamming(final_map: np.ndarray, gt_occupancy: np.ndarray) -> float:
     return float(np.count_nonzero(fa != fb) / fa.size)
 
 
-def success(accumulated: np.ndarray, room_id: np.ndarray) -> float:
+def coverage(accumulated: np.ndarray, room_id: np.ndarray) -> float:
     """Share of the ground-truth room pixels known FREE in the accumulated map (1.0 without rooms)."""
     rooms = np.asarray(room_id) >= 0
     n = int(rooms.sum())
@@ -76,10 +88,63 @@ def success(accumulated: np.ndarray, room_id: np.ndarray) -> float:
     return float(np.count_nonzero(rooms & (np.asarray(accumulated) == FREE)) / n)
 
 
-def episode_metrics(result, world, final_map: np.ndarray | None = None) -> dict:
-    """R1, R2, M1, M2, M3 and success of one :class:`~boxmap.explore.episode.EpisodeResult`.
+def gt_room_masks(room_id: np.ndarray) -> list[np.ndarray]:
+    """One boolean mask per ground-truth room (``room_id == i``, ids in increasing order)."""
+    room_id = np.asarray(room_id)
+    return [room_id == i for i in np.unique(room_id) if i >= 0]
+
+
+def graph_room_masks(graph, shape) -> list[np.ndarray]:
+    """One boolean mask per room of a :class:`~boxmap.mapping.topo.TopoGraph`: the union of the cells of
+    the boxes of each :meth:`room_groups` group."""
+    masks = []
+    for group in graph.room_groups():
+        m = np.zeros(tuple(shape), dtype=bool)
+        for k in group:
+            m[box_cells(graph.rooms[k].box, tuple(shape))] = True
+        masks.append(m)
+    return masks
+
+
+def iou_matrix(a: list[np.ndarray], b: list[np.ndarray]) -> np.ndarray:
+    """``float [len(a), len(b)]`` pixel IoU of every pair of masks."""
+    out = np.zeros((len(a), len(b)))
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            union = np.count_nonzero(x | y)
+            out[i, j] = np.count_nonzero(x & y) / union if union else 0.0
+    return out
+
+
+def room_match(gt: list[np.ndarray], pred: list[np.ndarray], iou: float = ROOM_IOU) -> tuple[float, float]:
+    """``(recall, precision)``: shares of ``gt`` and of ``pred`` rooms matched one-to-one at IoU >= ``iou``
+    (Hungarian: the most matched pairs, then the largest total IoU). An empty side scores 1.0 on its own
+    share (nothing to find, nothing wrong), 0.0 on the other's when that one is not empty."""
+    if not gt or not pred:
+        return (1.0 if not gt else 0.0), (1.0 if not pred else 0.0)
+    m = iou_matrix(gt, pred)
+    ok = m >= iou - 1e-12
+    rows, cols = linear_sum_assignment(-(ok + 1e-3 * m))
+    n = int(np.count_nonzero(ok[rows, cols]))
+    return n / len(gt), n / len(pred)
+
+
+def room_scores(room_id: np.ndarray, pred: list[np.ndarray] | None) -> dict:
+    """``{"room_recall", "room_precision"}`` of the final map's room masks ``pred`` (None: not defined)."""
+    if pred is None:
+        return {"room_recall": None, "room_precision": None}
+    recall, precision = room_match(gt_room_masks(room_id), pred)
+    return {"room_recall": recall, "room_precision": precision}
+
+
+def episode_metrics(result, world, final_map: np.ndarray | None = None, rooms: list[np.ndarray] | None = None,
+                    memory_bytes: int | None = None) -> dict:
+    """R1, R2, M1, M2, M3, room recall and precision, and coverage of one
+    :class:`~boxmap.explore.episode.EpisodeResult`.
 
     ``final_map`` is the method's map estimate (BoxMap: the rendered graph); default: the accumulated map.
+    ``rooms``: the final map's room masks (:func:`graph_room_masks`; None: the map has no rooms).
+    ``memory_bytes``: M1 measured on the map kept at the end; default: ``result.memory_bytes``.
     """
     acc = result.final_grid
     if acc is None:
@@ -88,8 +153,9 @@ def episode_metrics(result, world, final_map: np.ndarray | None = None) -> dict:
     return {
         "steps": int(result.steps),
         "updates": int(result.updates),
-        "memory_bytes": int(result.memory_bytes),
+        "memory_bytes": int(result.memory_bytes if memory_bytes is None else memory_bytes),
         "ssim": tsdf_ssim(fm, world.occupancy),
         "hamming": hamming(fm, world.occupancy),
-        "success": success(acc, world.room_id),
+        **room_scores(world.room_id, rooms),
+        "coverage": coverage(acc, world.room_id),
     }

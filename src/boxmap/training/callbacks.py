@@ -4,7 +4,8 @@
 (every ``every_n_val`` validations, or every ``every_n_epochs`` epochs when ``every_n_val`` is not given)
 with a copy of the module's current net, on generated plans of the *validation* split (never the test
 plans), and logs to TensorBoard: the Table I markdown as text (``explore/table``), per-strategy scalars
-(``explore/<strategy>/steps``, ``.../updates``, ``.../success``, ``.../ssim``, ``.../hamming``), the violin
+(``explore/<strategy>/steps``, ``.../updates``, ``.../coverage``, ``.../room_recall``, ``.../ssim``,
+``.../hamming``; a metric a strategy does not define is left out), the violin
 plot and the progression figures as images. Without a logger it still runs and keeps the result in
 :attr:`last_summary` (and prints nothing); only global rank 0 evaluates. Outputs also go to
 ``<log_dir or default_root_dir>/exploration/step<global_step>/``.
@@ -108,7 +109,8 @@ class ExplorationEvalCallback(pl.Callback):
         loggers = getattr(trainer, "loggers", None) or []
         step = int(trainer.global_step)
         scalars = {f"explore/{s}/{k}": float(v[k]) for s, v in summary["strategies"].items() if v["episodes"]
-                   for k in ("steps", "updates", "success", "ssim", "hamming")}
+                   for k in ("steps", "updates", "coverage", "room_recall", "ssim", "hamming")
+                   if v[k] is not None}
         for lg in loggers:
             try:
                 lg.log_metrics(scalars, step=step)
