@@ -62,8 +62,14 @@ def pareto_sweep(plans, n_starts: int, out, thresholds=PARETO_THRESHOLDS, weight
 
 
 def pareto_figure(points: dict[str, list[dict]], out, mode: str = "grid") -> Path:
-    """``pareto.png``: (a) steps against room recall, (b) steps against SSIM, a series per predictor, the
-    network's points joined in threshold order and labelled with their threshold."""
+    """Write ``pareto.png`` (:func:`draw_pareto`); returns its path."""
+    fig, plt = draw_pareto(points, mode)
+    return save_figure(fig, plt, out)
+
+
+def draw_pareto(points: dict[str, list[dict]], mode: str = "grid"):
+    """``(figure, pyplot)``: (a) steps against room recall, (b) steps against SSIM, a series per predictor,
+    the network's points joined in threshold order and labelled with their threshold."""
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), dpi=110)
     panels = (("room_recall", "room recall (share of ground-truth rooms, IoU ≥ 0.5)",
@@ -86,4 +92,4 @@ def pareto_figure(points: dict[str, list[dict]], out, mode: str = "grid") -> Pat
         ax.set_title(f"{title}, BoxMap Greedy ({mode})", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
-    return save_figure(fig, plt, out)
+    return fig, plt

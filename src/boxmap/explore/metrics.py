@@ -122,11 +122,19 @@ def room_match(gt: list[np.ndarray], pred: list[np.ndarray], iou: float = ROOM_I
     share (nothing to find, nothing wrong), 0.0 on the other's when that one is not empty."""
     if not gt or not pred:
         return (1.0 if not gt else 0.0), (1.0 if not pred else 0.0)
-    m = iou_matrix(gt, pred)
-    ok = m >= iou - 1e-12
-    rows, cols = linear_sum_assignment(-(ok + 1e-3 * m))
-    n = int(np.count_nonzero(ok[rows, cols]))
+    n = len(matched_pairs(iou_matrix(gt, pred), iou))
     return n / len(gt), n / len(pred)
+
+
+def matched_pairs(ious: np.ndarray, iou: float = ROOM_IOU) -> list[tuple[int, int]]:
+    """The one-to-one ``(row, column)`` pairs at IoU >= ``iou`` of an IoU matrix: Hungarian on the most
+    such pairs first, the total IoU second (a greedy match by IoU can find fewer)."""
+    ious = np.asarray(ious, dtype=np.float64)
+    if ious.size == 0:
+        return []
+    ok = ious >= iou - 1e-12
+    rows, cols = linear_sum_assignment(-(ok + 1e-3 * ious))
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if ok[r, c]]
 
 
 def room_scores(room_id: np.ndarray, pred: list[np.ndarray] | None) -> dict:
