@@ -42,8 +42,8 @@ def test_rows_carry_room_scores_coverage_free_coverage_and_mode(tmp_path):
 
 
 def test_summary_means_skip_undefined_values_and_the_labels_name_the_mode():
-    rows = [{"strategy": "greedy", "steps": 10, "updates": 2, "memory_bytes": 100, "ssim": 0.9, "hamming": 0.1,
-             "room_recall": r, "room_precision": 1.0, "coverage": 0.5} for r in (0.5, 1.0)]
+    rows = [{"strategy": "greedy", "steps": 10, "updates": 2, "memory_bytes": 100, "ssim": 0.9,
+             "hamming": 0.1, "room_recall": r, "room_precision": 1.0, "coverage": 0.5} for r in (0.5, 1.0)]
     rows.append({"strategy": "frontier", "steps": 4, "updates": 1, "memory_bytes": 9, "ssim": 1.0,
                  "hamming": 0.0, "room_recall": None, "room_precision": None, "coverage": 1.0})
     s = summarize(rows, ["greedy", "frontier"], 1, 2, mode="paper")

@@ -1,4 +1,4 @@
-"""Room recall and precision: one-to-one matches at IoU >= 0.5 of the final map's rooms and the ground truth's."""
+"""Room recall and precision: one-to-one matches at IoU >= 0.5 of final-map and ground-truth rooms."""
 
 import numpy as np
 
