@@ -25,10 +25,14 @@ Writes into ``out``:
   changing the weights);
 * ``episodes.csv``: one row per episode of this configuration;
 * ``summary.json``: ``{"strategies": {name: {"steps", "updates", "memory_bytes", "ssim", "hamming",
-  "success", "episodes"}}, "plans", "n_starts"}`` (means over the episodes);
+  "room_recall", "room_precision", "coverage", "episodes"}}, "mode", "plans", "n_starts"}`` (means over
+  the episodes; room recall and precision are None for methods whose final map has no rooms);
 * ``details.json``: ratios (greedy / frontier, each / oracle), standard deviations, stop reasons, the config;
 * ``table.md``: Table I's layout; ``violin.png``: steps and updates (Fig. 6);
-* ``progression_<strategy>.png``: the first episode of each strategy, Fig. 4-like.
+* ``progression_<strategy>.png``: the first episode of each strategy, Fig. 4-like;
+* with ``eval.pareto=true``: ``pareto.json`` and ``pareto.png``, Greedy with the network at each
+  existence threshold, with no network boxes and with ground-truth boxes (steps against room recall and
+  SSIM).
 """
 
 from __future__ import annotations
