@@ -14,16 +14,21 @@ from boxmap.pathing.astar import (
     traversable_mask,
 )
 from boxmap.pathing.frontiers import (
+    DEFAULT_MIN_FRONTIER,
     DEFAULT_SENSOR_RADIUS_PX,
+    GAINS,
     Frontier,
     find_frontiers,
     frontier_cells,
     frontier_rewards,
     information_gain,
 )
+from boxmap.pathing.visibility import visible_gain, visible_mask
 
 __all__ = [
+    "DEFAULT_MIN_FRONTIER",
     "DEFAULT_SENSOR_RADIUS_PX",
+    "GAINS",
     "Frontier",
     "Path",
     "astar",
@@ -37,4 +42,6 @@ __all__ = [
     "information_gain",
     "octile_distance",
     "traversable_mask",
+    "visible_gain",
+    "visible_mask",
 ]

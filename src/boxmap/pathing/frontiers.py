@@ -8,6 +8,8 @@
 * The *information gain* ``I(p)`` of a pixel is the number of ``UNKNOWN`` pixels within the sensor range
   of it: the pixels ``q`` of the grid with ``||q - p||_2 <= radius_px`` (pixel centres, the pixel ``p``
   itself included, pixels outside the grid not counted).
+  That is the ``"disk"`` gain; the ``"visible"`` gain (:mod:`boxmap.pathing.visibility`) counts only the
+  unknown pixels a ray from ``p`` reaches before a known wall.
 * The reward of a frontier is ``R(p_f) = lambda * I(p_f) - ||p_f - p_t||_2`` with ``p_t`` the robot cell.
 """
 
@@ -20,13 +22,20 @@ import cv2
 import numpy as np
 
 from boxmap.pathing.astar import grid_cell, occupancy_codes
+from boxmap.pathing.visibility import visible_gain
 from boxmap.world.grid import FREE, UNKNOWN
 
 DEFAULT_SENSOR_RADIUS_PX: float = 64.0
 """Sensor range in pixels: 9 m at 0.14 m/px (64.3, rounded to 64 as in the crops)."""
+DEFAULT_MIN_FRONTIER: int = 3
+"""The minimum frontier size (cells) of the strategies that use frontiers (``min_frontier``)."""
+GAINS = ("disk", "visible")
+"""The information gains :func:`frontier_rewards` knows: unknown pixels in the disk, or visible ones."""
 
 __all__ = [
+    "DEFAULT_MIN_FRONTIER",
     "DEFAULT_SENSOR_RADIUS_PX",
+    "GAINS",
     "Frontier",
     "find_frontiers",
     "frontier_cells",
@@ -160,13 +169,18 @@ def frontier_rewards(
     *,
     lam: float,
     radius_px: float = DEFAULT_SENSOR_RADIUS_PX,
+    gain: str = "disk",
 ) -> np.ndarray:
-    """``R(p_f) = lam * I(p_f) - ||p_f - p_t||_2`` for each frontier, ``p_f`` its :attr:`~Frontier.goal`."""
+    """``R(p_f) = lam * I(p_f) - ||p_f - p_t||_2`` for each frontier, ``p_f`` its :attr:`~Frontier.goal`;
+    ``I`` the ``"disk"`` (:func:`information_gain`) or ``"visible"`` (:func:`~boxmap.pathing.visibility.
+    visible_gain`) gain."""
+    if gain not in GAINS:
+        raise ValueError(f"gain must be one of {', '.join(GAINS)}, got {gain!r}")
     occ = occupancy_codes(occupancy)
     if not frontiers:
         return np.zeros(0, dtype=np.float64)
     t = np.asarray(grid_cell(robot_rc, occ.shape, "robot"), dtype=np.float64)
     goals = np.array([f.goal for f in frontiers], dtype=np.int64)
-    gain = information_gain(occ, goals, radius_px)
+    count = information_gain(occ, goals, radius_px) if gain == "disk" else visible_gain(occ, goals, radius_px)
     dist = np.hypot(goals[:, 0] - t[0], goals[:, 1] - t[1])
-    return lam * gain.astype(np.float64) - dist
+    return lam * count.astype(np.float64) - dist

@@ -1,8 +1,9 @@
 """Paper baseline C3: frontier exploration with reward ``R(p_f) = lambda * I(p_f) - ||p_f - p_t||_2``.
 
 Frontiers are segments between known free and unknown space (``boxmap.pathing.find_frontiers``), each
-represented by the frontier cell nearest its centroid; ``I(p_f)`` counts unknown pixels within sensor
-range of it. The frontier with the highest reward among those reachable on the accumulated map wins.
+represented by the frontier cell nearest its centroid; ``I(p_f)`` counts the unknown pixels within sensor
+range of it that a ray from it reaches before a known wall (``gain="visible"``; ``"disk"``: every unknown
+pixel within range, walls or not). The frontier with the highest reward among those reachable on the accumulated map wins.
 Goals the robot already measured from (within ``revisit_px``) are skipped: a frontier that one measurement
 from its own goal could not clear (a glancing view into a corner) would otherwise be chosen forever.
 """
@@ -14,16 +15,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
-from boxmap.pathing import dijkstra_costs, find_frontiers, frontier_rewards, traversable_mask
+from boxmap.pathing import (
+    DEFAULT_MIN_FRONTIER,
+    dijkstra_costs,
+    find_frontiers,
+    frontier_rewards,
+    traversable_mask,
+)
 
 
 @dataclass
 class FrontierStrategy:
     lam: float = 0.05
     """Weight of the information gain (unknown pixels) against the distance (pixels)."""
-    min_frontier: int = 3
+    min_frontier: int = DEFAULT_MIN_FRONTIER
     sensor_radius_px: float = 64.0
     revisit_px: float = 2.0
+    gain: str = "visible"
+    """``visible`` (unknown pixels a ray reaches) or ``disk`` (every unknown pixel within range)."""
     name: str = "frontier"
 
     def reset(self, world, rng) -> None:
@@ -35,7 +44,8 @@ class FrontierStrategy:
         if not frontiers:
             return Decision(None, "done")
         pose = state.robot.cell
-        rewards = frontier_rewards(grid, frontiers, pose, lam=self.lam, radius_px=self.sensor_radius_px)
+        rewards = frontier_rewards(grid, frontiers, pose, lam=self.lam, radius_px=self.sensor_radius_px,
+                                   gain=self.gain)
         return choose_frontier(state, frontiers, rewards, self.revisit_px)
 
 

@@ -28,7 +28,7 @@ from boxmap.explore.strategies.frontier import choose_frontier
 from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.mapping.inputs import network_input
 from boxmap.mapping.predictors import OraclePredictor
-from boxmap.pathing import find_frontiers
+from boxmap.pathing import DEFAULT_MIN_FRONTIER, find_frontiers
 from boxmap.world.grid import CROP_SIZE, FREE, UNKNOWN, crop_to_world
 
 
@@ -72,7 +72,7 @@ class FrontierNNStrategy:
     predictor: object = None
     """``predict(inputs, pose_rc) -> CropPrediction`` (:mod:`boxmap.mapping.predictors`) or ``"oracle"``."""
     lam: float = 0.2
-    min_frontier: int = 3
+    min_frontier: int = DEFAULT_MIN_FRONTIER
     sensor_radius_px: float = 64.0
     revisit_px: float = 2.0
     min_gain: float = 20.0
