@@ -91,6 +91,7 @@ def test_frontier_rewards_with_either_gain():
         count = (information_gain if gain == "disk" else visible_gain)(occ, [f.goal for f in fr], 10)
         want = [0.1 * g - math.dist(f.goal, robot) for f, g in zip(fr, count, strict=True)]
         np.testing.assert_allclose(got, want)
-    assert (visible_gain(occ, [f.goal for f in fr], 10) <= information_gain(occ, [f.goal for f in fr], 10)).all()
+    goals = [f.goal for f in fr]
+    assert (visible_gain(occ, goals, 10) <= information_gain(occ, goals, 10)).all()
     with pytest.raises(ValueError, match="gain"):
         frontier_rewards(occ, fr, robot, lam=0.1, gain="cone")
