@@ -3,7 +3,8 @@
 Frontiers are segments between known free and unknown space (``boxmap.pathing.find_frontiers``), each
 represented by the frontier cell nearest its centroid; ``I(p_f)`` counts the unknown pixels within
 sensor range of it that a ray from it reaches before a known wall (``gain="visible"``; ``"disk"``: every
-unknown pixel within range, walls or not). The frontier with the highest reward among those reachable on the accumulated map wins.
+unknown pixel within range, walls or not). The frontier with the highest reward among those reachable
+on the accumulated map wins.
 Goals the robot already measured from (within ``revisit_px``) are skipped: a frontier that one measurement
 from its own goal could not clear (a glancing view into a corner) would otherwise be chosen forever.
 """
