@@ -1,4 +1,4 @@
-"""``python -m boxmap.bench {sim,pathing,model,data}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,pathing,model,data,decide}``: speed benchmarks, one JSON object on stdout.
 
 ``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
@@ -12,14 +12,18 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from boxmap import cli
 from boxmap.benches.data import bench_data
+from boxmap.benches.decide import bench_decide
 from boxmap.benches.model import bench_model
 from boxmap.benches.pathing import bench_plan
 from boxmap.benches.sim import bench_sim
+from boxmap.errors import BoxMapError
 from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
+from boxmap.world.plans import plan_files
 from boxmap.world.raster import rasterize
 
 
@@ -47,7 +51,50 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--batch", type=int, default=16, help="training batch size")
     d.add_argument("--threads", type=int, default=2, help="torch threads of the training steps")
     d.add_argument("--model", default="small", help="model config (conf/model) of the training steps")
+    g = add("decide", "ms per update from scan to goal of the graph strategies, by part (1 torch thread)")
+    g.add_argument("--strategies", nargs="+", default=["greedy", "rh"])
+    g.add_argument("--models", nargs="+", default=["small", "paper"],
+                   help="small: the shipped weights; another conf/model name: an untrained net, timing only")
+    g.add_argument("--rooms", type=int, nargs="+", default=[5, 12], help="generated plans of these sizes")
+    g.add_argument("--data", default="../shared/data",
+                   help="folder whose houseexpo/ and rplan/ plans give the largest real plan (skipped if absent)")
+    g.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="episode seeds per plan")
+    g.add_argument("--kwargs", default="{}", help="strategy keywords as JSON, e.g. '{\"alpha\": 0.6}'")
     return p
+
+
+def largest_real_plan(data: str | None):
+    """``(name, Raster)`` of the largest readable HouseExpo or RPLAN plan (grid cells) under ``data``, or
+    None when there is none."""
+    best = None
+    for sub in ("houseexpo/json", "rplan/houseganpp_json"):
+        folder = Path(data or "") / sub
+        if not data or not folder.is_dir():
+            continue
+        for f in plan_files(folder):
+            try:
+                world = rasterize(read_plan(f))
+            except (BoxMapError, ValueError):
+                continue
+            if best is None or world.occupancy.size > best[1].occupancy.size:
+                best = (f"{sub.split('/')[0]}/{f.stem}", world)
+    return best
+
+
+def run_decide(args: argparse.Namespace) -> dict:
+    """The decision-latency benchmark on generated plans (seed 0) of ``--rooms`` rooms and the largest
+    real plan."""
+    try:
+        kw = json.loads(args.kwargs)
+    except ValueError as e:
+        raise BoxMapError(f"--kwargs is not JSON: {e}") from None
+    worlds = {f"generated-{n}-rooms": rasterize(generate(0, n)) for n in args.rooms}
+    real = largest_real_plan(args.data)
+    if real is not None:
+        worlds[f"largest-real:{real[0]}"] = real[1]
+    res = bench_decide(worlds, tuple(args.strategies), tuple(args.models), tuple(args.seeds), kw)
+    return {"threads": 1, "seeds": args.seeds, "strategy_kwargs": kw,
+            "real_plans": "found" if real is not None else f"skipped ({args.data} absent)", "plans": res}
 
 
 def run_sim(args: argparse.Namespace) -> dict:
@@ -71,6 +118,7 @@ BENCHES = {
     "plan": lambda a: bench_plan(size=a.size, seed=a.seed),
     "data": lambda a: bench_data(seconds=a.seconds, batch=a.batch, threads=a.threads, model=a.model),
     "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
+    "decide": run_decide,
 }
 """Sub-command -> ``(parsed arguments) -> result dict``."""
 

@@ -27,7 +27,7 @@ from boxmap.world.grid import FREE, UNKNOWN
 
 DEFAULT_SENSOR_RADIUS_PX: float = 64.0
 """Sensor range in pixels: 9 m at 0.14 m/px (64.3, rounded to 64 as in the crops)."""
-DEFAULT_MIN_FRONTIER: int = 3
+DEFAULT_MIN_FRONTIER: int = 5
 """The minimum frontier size (cells) of the strategies that use frontiers (``min_frontier``)."""
 GAINS = ("disk", "visible")
 """The information gains :func:`frontier_rewards` knows: unknown pixels in the disk, or visible ones."""

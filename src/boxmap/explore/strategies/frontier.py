@@ -27,7 +27,7 @@ from boxmap.pathing import (
 
 @dataclass
 class FrontierStrategy:
-    lam: float = 0.05
+    lam: float = 0.0
     """Weight of the information gain (unknown pixels) against the distance (pixels)."""
     min_frontier: int = DEFAULT_MIN_FRONTIER
     sensor_radius_px: float = 64.0
