@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="small: the shipped weights; another conf/model name: an untrained net, timing only")
     g.add_argument("--rooms", type=int, nargs="+", default=[5, 12], help="generated plans of these sizes")
     g.add_argument("--data", default="../shared/data",
-                   help="folder whose houseexpo/ and rplan/ plans give the largest real plan (skipped if absent)")
+                   help="folder whose houseexpo/ and rplan/ give the largest real plan (skipped if absent)")
     g.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="episode seeds per plan")
     g.add_argument("--kwargs", default="{}", help="strategy keywords as JSON, e.g. '{\"alpha\": 0.6}'")
     return p

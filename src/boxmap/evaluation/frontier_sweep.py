@@ -79,7 +79,8 @@ def choose(rows: list[dict]) -> dict:
 
 def table_markdown(rows: list[dict], chosen: dict, settings: dict) -> str:
     head = (f"Frontier baseline (C3) sweep: {settings['n_plans']} {settings['split']} plans x "
-            f"{settings['n_starts']} starts; chosen: fewest steps at mean coverage >= {settings['target']}.\n\n")
+            f"{settings['n_starts']} starts; chosen: fewest steps at mean coverage >= "
+            f"{settings['target']}.\n\n")
     lines = ["| gain | λ | min frontier | steps | coverage | min coverage | updates |",
              "|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
