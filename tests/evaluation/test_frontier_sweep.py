@@ -12,7 +12,8 @@ from boxmap.evaluation import frontier_sweep as fs
 
 def test_choose_prefers_fewest_steps_at_the_target():
     runs = ((100, 0.5, 0.0), (150, 0.99, 0.1), (140, 0.985, 0.2), (120, 0.97, 0.3))
-    rows = [fs.sweep_row([{"steps": s, "updates": 1, "success": c}], "visible", lam, 3, 0.98) for s, c, lam in runs]
+    rows = [fs.sweep_row([{"steps": s, "updates": 1, "success": c}], "visible", lam, 3, 0.98)
+            for s, c, lam in runs]
     assert fs.choose(rows)["lam"] == 0.2
     none_ok = [dict(r, meets_target=False) for r in rows]
     assert fs.choose(none_ok)["lam"] == 0.1  # the best coverage
