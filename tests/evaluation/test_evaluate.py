@@ -123,7 +123,12 @@ def test_strategy_settings_come_from_the_groups_and_overrides(tmp_path):
     assert kw["greedy"]["final_refine"] is False and kw["rh"]["final_refine"] is True  # the README's form
     assert (kw["greedy"]["alpha"], kw["rh"]["alpha"]) == (0.8, 0.6)
     assert kw["greedy"]["topo_kwargs"]["iou_match"] == kw["rh"]["topo_kwargs"]["iou_match"] == 0.4
-    assert kw["frontier"] == {"lam": 0.05, "min_frontier": 3, "sensor_radius_px": 64.0, "revisit_px": 2.0}
+    from dataclasses import fields
+
+    from boxmap.explore.strategies.frontier import FrontierStrategy
+
+    defaults = {f.name: f.default for f in fields(FrontierStrategy) if f.name != "name"}
+    assert kw["frontier"] == defaults  # no override: the group, which equals the code defaults
 
 
 def test_a_misspelled_strategy_key_fails_before_any_episode(tmp_path, monkeypatch):

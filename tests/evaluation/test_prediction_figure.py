@@ -1,4 +1,4 @@
-"""``python -m boxmap.predict show``: a titled figure of held-out crops and the shipped model's predictions."""
+"""``python -m boxmap.predict show``: a titled figure of held-out crops and the model's predictions."""
 
 import cv2
 import numpy as np

@@ -25,9 +25,8 @@ import numpy as np
 import torch
 
 from boxmap.data.crops import CropMaker
-from boxmap.data.stream import ExplorationCrops
+from boxmap.data.stream import ExplorationCrops, data_explorer
 from boxmap.explore.episode import ExploreConfig, run_episode
-from boxmap.explore.strategies.frontier import FrontierStrategy
 from boxmap.mapping.inputs import input_channel
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.mapping.step import graph_step
@@ -86,7 +85,7 @@ def selfpred_samples(
 
     run_episode(
         world,
-        FrontierStrategy(),
+        data_explorer(),
         seed=int(rng.integers(2**31)),
         config=ExploreConfig(**(explore or {})),
         keep_snapshots=False,

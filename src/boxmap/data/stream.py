@@ -26,6 +26,15 @@ from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import PlanSource
 from boxmap.world.raster import rasterize
 
+DATA_EXPLORER = {"lam": 0.05, "min_frontier": 3, "gain": "disk"}
+"""The frontier explorer training crops come from (the settings the shipped model was trained on; the
+evaluation's frontier baseline is tuned apart, ``conf/strategy/frontier.yaml``)."""
+
+
+def data_explorer() -> FrontierStrategy:
+    """The frontier explorer of the training crops and the fine-tuning rollouts (:data:`DATA_EXPLORER`)."""
+    return FrontierStrategy(**DATA_EXPLORER)
+
 
 def shard_index() -> tuple[int, int]:
     """(global worker index, number of global workers) over DDP ranks and DataLoader workers."""
@@ -56,7 +65,7 @@ def episode_samples(
     cfg = ExploreConfig(**(explore or {}))
     run_episode(
         world,
-        FrontierStrategy(),
+        data_explorer(),
         seed=int(rng.integers(2**31)),
         config=cfg,
         keep_snapshots=False,
