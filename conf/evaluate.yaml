@@ -20,6 +20,7 @@ eval:
   strategies: [greedy, rh, frontier, frontier_nn, hybrid, oracle]   # also: greedy_gt, rh_gt
   weights: null          # weights file or Lightning checkpoint; null: boxmap/assets/boxmap_small.pt
   predictor: model       # model | oracle (ground-truth crop boxes) | none (no boxes: measurements alone)
+  mode: grid             # graph strategies (greedy, rh, hybrid's graph part): paper | compact | grid
   threshold: 0.5         # existence probability of kept boxes
   workers: 1             # parallel episode processes (each loads the model)
   torch_threads: 1       # torch threads per process (batch-1 inference is fastest on one)

@@ -21,4 +21,7 @@ finish_known_share: 0.95   # a room box hides its frontiers once this share of i
 finish_edge_px: 0.0        # frontiers this far inside a room box's edge still count
 final_refine: true         # the final map is the graph checked once against the accumulated map
 final_kwargs: {}           # keywords of TopoGraph.consolidated
-memory: graph              # what M1 counts: graph | grid
+memory: graph              # grid: the accumulated map is kept whatever the mode (Hybrid's input)
+mode: grid                 # the map each step reads: grid | paper | compact (eval.mode sets it)
+check_view: merged         # paper/compact door check: merged (rendered graph + scan) | scan
+local_frontiers: true      # paper/compact: a room's frontier fallback on the rendered graph + scan

@@ -20,12 +20,13 @@ def _container(node) -> dict:
 
 def strategy_kwargs_of(e, strategies) -> dict[str, dict]:
     """Per strategy, its keywords (:func:`boxmap.explore.settings.strategy_settings`) from
-    ``eval.strategies_cfg``, ``eval.mapping``, ``eval.refine`` and ``eval.strategy_kwargs``; every
-    strategy named in ``eval.strategy_kwargs`` is checked, run or not."""
+    ``eval.strategies_cfg``, ``eval.mapping``, ``eval.refine``, ``eval.mode`` and ``eval.strategy_kwargs``;
+    every strategy named in ``eval.strategy_kwargs`` is checked, run or not."""
     groups, mapping, refine = (_container(e.get(k)) for k in ("strategies_cfg", "mapping", "refine"))
     overrides = _container(e.get("strategy_kwargs"))
     names = list(dict.fromkeys([*strategies, *overrides]))
-    return {s: strategy_settings(s, groups, mapping, refine, overrides.get(s)) for s in names}
+    mode = e.get("mode")
+    return {s: strategy_settings(s, groups, mapping, refine, overrides.get(s), mode) for s in names}
 
 
 def evaluate(cfg) -> dict:

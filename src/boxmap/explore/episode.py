@@ -11,8 +11,10 @@ those measurements. Metrics:
 * ``memory_bytes``: the strategy's ``memory_bytes()`` when it has one (BoxMap: its graph), else the bytes of
   the accumulated grid.
 
-A strategy may hand over the path to follow (:attr:`Decision.path`, the oracle's ground-truth paths);
-otherwise the loop plans A* on the accumulated map.
+A strategy may hand over the path to follow (:attr:`Decision.path`: the oracle's ground-truth paths, the
+``compact`` graph strategies' paths on their own map); the robot follows it up to the first cell the ground
+truth blocks (a wall, or a diagonal squeeze between two walls) and measures there. Otherwise the loop plans
+A* on the accumulated map.
 
 Each stop is recorded with its reason: ``done`` (the strategy has nothing left: no frontier, no
 unvisited room), ``exhausted`` (frontiers remain, but only at goals already measured from: one more
@@ -31,7 +33,7 @@ import numpy as np
 from boxmap.errors import PoseError
 from boxmap.pathing import Path, astar, inflate
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
-from boxmap.world.grid import FREE
+from boxmap.world.grid import FREE, OCCUPIED
 from boxmap.world.raster import Raster
 
 
@@ -134,6 +136,19 @@ class EpisodeResult:
         return d
 
 
+def free_prefix(path: np.ndarray, occupancy: np.ndarray) -> np.ndarray:
+    """The cells of ``path [N, 2]`` up to the first one the robot cannot enter on ``occupancy``: a wall cell
+    or a diagonal move between two wall cells (the robot stops in front of what blocks it)."""
+    if len(path) < 2:
+        return path
+    wall = occupancy == OCCUPIED
+    a, b = path[:-1], path[1:]
+    blocked = wall[b[:, 0], b[:, 1]] | (wall[a[:, 0], b[:, 1]] & wall[b[:, 0], a[:, 1]])
+    if not blocked.any():
+        return path
+    return path[: int(np.argmax(blocked)) + 1]
+
+
 def sample_start(world: Raster, rng: np.random.Generator, inflation_px: int = 0) -> tuple[int, int]:
     """A random free cell clear of walls by ``inflation_px`` (the robot must fit there)."""
     ok = (world.occupancy == FREE) & ~inflate(world.occupancy, inflation_px)
@@ -206,7 +221,8 @@ class Episode:
 
     def _plan(self, decision: Decision) -> Path | None:
         if decision.path is not None:
-            return Path(cells=np.asarray(decision.path, dtype=np.int64), cost=float("nan"))
+            cells = free_prefix(np.asarray(decision.path, dtype=np.int64), self.world.occupancy)
+            return Path(cells=cells, cost=float("nan"))
         return astar(self.map.grid, self.robot.cell, decision.goal,
                      unknown_traversable=self.config.unknown_traversable, inflation_px=self.inflation_px)
 

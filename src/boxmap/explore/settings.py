@@ -15,6 +15,7 @@ from omegaconf import OmegaConf
 from boxmap.configs import compose
 from boxmap.errors import BoxMapError
 from boxmap.explore.strategies import CLASSES, STRATEGIES, TopoStrategy
+from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.refine import refine_prediction, snap_box, snap_doors
 from boxmap.mapping.topo import TopoGraph
 
@@ -59,16 +60,21 @@ def _check(where: str, keys, known) -> None:
 
 
 def strategy_settings(name: str, groups: dict, mapping: dict | None = None, refine: dict | None = None,
-                      overrides: dict | None = None) -> dict:
+                      overrides: dict | None = None, mode: str | None = None) -> dict:
     """The keywords of ``make_strategy(name, ...)``: its group's settings (``groups[name]``, the ground-truth
     variants reading their base's), ``mapping`` and ``refine`` as a graph strategy's ``topo_kwargs`` and
-    ``refine_kwargs``, then ``overrides`` (the keyword dicts updated key by key). Unknown strategy names and
-    keys raise :class:`~boxmap.errors.BoxMapError` naming them."""
+    ``refine_kwargs``, ``mode`` (``eval.mode``, None: the group's) as a graph strategy's ``mode``, then
+    ``overrides`` (the keyword dicts updated key by key). Unknown strategy names, keys and modes raise
+    :class:`~boxmap.errors.BoxMapError` naming them."""
     _check_name(name)
     kw = dict(groups.get(GROUP_OF.get(name, name)) or {})
     if issubclass(CLASSES[name], TopoStrategy):
         kw["topo_kwargs"] = dict(mapping or {})
         kw["refine_kwargs"] = dict(refine or {})
+        if mode is not None:
+            if mode not in MODES:
+                raise BoxMapError(f"unknown mode {mode!r} (known: {', '.join(MODES)})")
+            kw["mode"] = mode
     for k, v in (overrides or {}).items():
         kw[k] = {**kw.get(k, {}), **v} if k in NESTED and isinstance(v, dict) else v
     _check(f"strategy {name}", kw, setting_names(name))
@@ -86,9 +92,9 @@ def conf_group(group: str, option: str = "default") -> dict:
     return OmegaConf.to_container(compose(f"{group}/{option}")[group], resolve=True)
 
 
-def conf_settings(name: str, overrides: dict | None = None) -> dict:
+def conf_settings(name: str, overrides: dict | None = None, mode: str | None = None) -> dict:
     """:func:`strategy_settings` of ``name`` from ``conf/`` alone (what ``python -m boxmap.explore`` runs)."""
     _check_name(name)
     group = GROUP_OF.get(name, name)
     return strategy_settings(name, {group: conf_group("strategy", group)}, conf_group("mapping"),
-                             conf_group("refine"), overrides)
+                             conf_group("refine"), overrides, mode)

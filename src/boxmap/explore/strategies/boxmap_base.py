@@ -50,12 +50,13 @@ from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
+from boxmap.explore.strategies.views import CHECK_VIEWS, MODES, DecisionViews, decision_views, update_views
 from boxmap.mapping.inputs import network_input
 from boxmap.mapping.nav import build_nav
 from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
-from boxmap.pathing import dijkstra_costs, traversable_mask
+from boxmap.pathing import astar_mask, dijkstra_costs, traversable_mask
 
 
 @dataclass
@@ -110,7 +111,18 @@ class TopoStrategy:
     final_kwargs: dict = field(default_factory=dict)
     """Keywords of :meth:`~boxmap.mapping.topo.TopoGraph.consolidated` (e.g. ``max_boxes``, ``coverage``)."""
     memory: str = "graph"
-    """What M1 counts: ``"graph"`` (Ĝ^topo bytes) or ``"grid"`` (the accumulated map, Hybrid)."""
+    """``"grid"``: the strategy keeps the accumulated map whatever its mode (Hybrid's network input), and M1
+    counts it."""
+    mode: str = "grid"
+    """Which map each step reads (:mod:`.views`): ``"grid"`` (the accumulated map everywhere), ``"paper"``
+    (M̂_topo ⊕ M_laser for the decisions and graph updates, A* on the accumulated map) or ``"compact"``
+    (M̂_topo ⊕ M_laser for planning too). ``eval.mode`` sets it for every graph strategy."""
+    check_view: str = "merged"
+    """``paper``/``compact``: the door check of the update reads the rendering of Ĝ_{t-1} with the scan over
+    it (``"merged"``) or the scan alone (``"scan"``)."""
+    local_frontiers: bool = True
+    """``paper``/``compact``: the frontier fallback goal of a room takes the frontier cells of M̂_topo ⊕
+    M_laser (False: no frontier fallback)."""
     name: str = "greedy"
 
     def __post_init__(self) -> None:
@@ -118,6 +130,10 @@ class TopoStrategy:
             raise ValueError(f"planner must be 'greedy' or 'rh', got {self.planner!r}")
         if self.input_mode not in ("graph", "occupancy"):
             raise ValueError(f"input_mode must be 'graph' or 'occupancy', got {self.input_mode!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.check_view not in CHECK_VIEWS:
+            raise ValueError(f"check_view must be one of {', '.join(CHECK_VIEWS)}, got {self.check_view!r}")
         self._pred = None
 
     # --- episode hooks ---------------------------------------------------------------------------------
@@ -130,19 +146,29 @@ class TopoStrategy:
             self._pred = OraclePredictor(world)
         else:
             self._pred = self.predictor
-        self.world = world
+        self._resolution = float(world.spec.resolution)
         self.topo = TopoGraph(tuple(world.occupancy.shape), **self.topo_kwargs)
-        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8)
+        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8) if self.input_mode == "occupancy" else None
         self._log = VisitLog()
         self._grid_bytes = int(world.occupancy.size)
         self._grid = None
 
+    def keeps_grid(self) -> bool:
+        """Whether the accumulated map is kept from step to step (``grid`` mode, or Hybrid's input)."""
+        return self.mode == "grid" or self.memory == "grid"
+
+    def graph_bytes(self) -> int:
+        """Bytes of Ĝ^topo as it stands (:meth:`boxmap.mapping.topo.TopoGraph.to_bytes`)."""
+        return self.topo.memory_bytes
+
     def memory_bytes(self) -> int:
-        return self._grid_bytes if self.memory == "grid" else self.topo.memory_bytes
+        """M1: the graph's bytes, plus the accumulated map's when it is kept (:meth:`keeps_grid`)."""
+        return self.graph_bytes() + (self._grid_bytes if self.keeps_grid() else 0)
 
     def final_graph(self) -> TopoGraph:
-        """Ĝ^topo at the end of the episode (consolidated on the accumulated map with ``final_refine``)."""
-        if self.final_refine and self._grid is not None:
+        """Ĝ^topo at the end of the episode: in ``grid`` mode consolidated on the accumulated map with
+        ``final_refine``; else the graph as it stands."""
+        if self.mode == "grid" and self.final_refine and self._grid is not None:
             return self.topo.consolidated(self._grid, **self.final_kwargs)
         return self.topo
 
@@ -158,51 +184,68 @@ class TopoStrategy:
                               range_px=range_px)
 
     # --- the step --------------------------------------------------------------------------------------
-    def model_input(self, state: EpisodeState) -> np.ndarray:
-        base = self.topo.render() if self.input_mode == "graph" else self._prev_grid
+    def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:
+        if self.input_mode == "graph":
+            base = self.topo.render() if prev_render is None else prev_render
+        else:
+            base = self._prev_grid
         return network_input(base, state.last_local, state.robot.cell)
 
     def decide(self, state: EpisodeState) -> Decision:
-        """Steps 1-5 of the module docstring."""
+        """Steps 1-5 of the module docstring, on the maps of :mod:`.views` for ``mode``."""
         pose = state.robot.cell
-        inputs = self.model_input(state)
+        prev_render = self.topo.render() if self.input_mode == "graph" or self.mode != "grid" else None
+        inputs = self.model_input(state, prev_render)
         refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
-        pred = graph_step(self.topo, self._pred, inputs, pose, state.map.grid, refine, self.refine_kwargs)
-        self._prev_grid = state.map.grid.copy()
-        self._grid = state.map.grid
+        grid = state.map.grid if self.mode == "grid" else None
+        up = update_views(self.mode, grid, state.last_local, prev_render, self.check_view)
+        pred = graph_step(self.topo, self._pred, inputs, pose, up.refine, refine, self.refine_kwargs,
+                          check_map=up.check)
+        if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode
+            self._prev_grid = state.map.grid.copy()
+        self._grid = grid
+        views = decision_views(self.mode, grid, state.last_local, self.topo, self.local_frontiers)
         nav = build_nav(self.topo, (pose[1] + 0.5, pose[0] + 0.5), alpha=self.alpha)
-        rooms = rooms_left(self.topo, nav, state.visited, state.map.grid, self.seen_share, self.exact_visited)
+        rooms = rooms_left(self.topo, nav, state.visited, views.visit, self.seen_share, self.exact_visited)
         n = len(nav.groups)
         cand = [g for g in range(n) if not rooms.visited[g] and not self._log.is_abandoned(rooms.boxes[g])]
         info = self._info(inputs, pred, pose, nav, rooms.visited)
         if not cand:
             n_ab = sum(1 for g in range(n) if not rooms.visited[g])
-            return self._finish(state, Decision(None, "exhausted" if n_ab else "done", info=info))
-        return self._visit_next(state, nav, rooms, cand, info)
+            return self._finish(state, views, Decision(None, "exhausted" if n_ab else "done", info=info))
+        return self._visit_next(state, views, nav, rooms, cand, info)
 
-    def _visit_next(self, state: EpisodeState, nav, rooms: RoomsLeft, cand: list[int],
+    def _reach(self, state: EpisodeState, plan_map: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """``(mask, costs)``: where the robot may go on ``plan_map`` (robot inflation) and the path lengths
+        from it; ``plan_map`` None (``paper`` mode): the accumulated map, as the paper's A*."""
+        pose = state.robot.cell
+        mask = traversable_mask(
+            state.map.grid if plan_map is None else plan_map,
+            unknown_traversable=state.config.unknown_traversable,
+            inflation_px=state.inflation_px, release_rc=(pose,),
+        )
+        mask[pose] = True
+        return mask, dijkstra_costs(mask, pose)
+
+    def _visit_next(self, state: EpisodeState, views: DecisionViews, nav, rooms: RoomsLeft, cand: list[int],
                     info: dict) -> Decision:
         """The goal of the first candidate room that has one (:mod:`.room_goals`), or the nearest open
         frontier when it is nearer (``tour_frontiers``); a room with only spent options is abandoned."""
         pose = state.robot.cell
         uv = (pose[1] + 0.5, pose[0] + 0.5)
-        mask = traversable_mask(
-            state.map.grid, unknown_traversable=state.config.unknown_traversable,
-            inflation_px=state.inflation_px, release_rc=(pose,),
-        )
-        mask[pose] = True
-        costs = dijkstra_costs(mask, pose)
+        mask, costs = self._reach(state, views.plan)
         targets = {g: nav.group_target(g, rooms.left[g]) for g in cand}
         past = np.array(state.visited, dtype=float).reshape(-1, 2)
         visited_groups = {g for g in range(len(nav.groups)) if rooms.visited[g]}
         unreachable = False
         reach_cost = room_reach_costs(cand, rooms.boxes, costs)
-        tour_f = self._tour_frontier(state, costs, past, [b for g in cand for b in rooms.boxes[g]]) \
-            if self.tour_frontiers else None
+        tour_f = self._tour_frontier(state, views.frontiers, costs, past,
+                                     [b for g in cand for b in rooms.boxes[g]]) \
+            if self.tour_frontiers and views.frontiers is not None else None
         while cand:
             g = first_room(cand, targets, nav, uv, self.planner, self.max_exact, reach_cost)
             box, _ = targets[g]
-            goal = goal_cell(nav, self.topo, self._log, box, rooms.boxes[g], costs, past, state.map.grid,
+            goal = goal_cell(nav, self.topo, self._log, box, rooms.boxes[g], costs, past, views.fallback,
                              visited_groups, revisit_px=self.revisit_px, junction_goals=self.junction_goals,
                              max_frontier_tries=self.max_frontier_tries,
                              frontier_near_px=self.frontier_near_px)
@@ -211,15 +254,18 @@ class TopoStrategy:
                 info.update(goal_kind="frontier (on the way)")
                 return Decision(tour_f[0], info=info)
             if goal.cell is not None:
-                return self._go(goal, g, box, nav, targets, rooms, info)
+                path = astar_mask(mask, pose, goal.cell).cells if self.mode == "compact" else None
+                return self._go(goal, g, box, nav, targets, rooms, info, path)
             if goal.kind == "measured":  # only places already measured from: one more changes nothing
                 self._log.abandoned.extend(rooms.boxes[g])
             else:
                 unreachable = True
             cand.remove(g)
-        return self._finish(state, Decision(None, "unreachable" if unreachable else "exhausted", info=info))
+        return self._finish(state, views,
+                            Decision(None, "unreachable" if unreachable else "exhausted", info=info))
 
-    def _go(self, goal: Goal, g: int, box: int, nav, targets: dict, rooms: RoomsLeft, info: dict) -> Decision:
+    def _go(self, goal: Goal, g: int, box: int, nav, targets: dict, rooms: RoomsLeft, info: dict,
+            path: np.ndarray | None = None) -> Decision:
         """The decision for ``goal`` in room ``g``; door and frontier goals are logged (tried once / a few
         times)."""
         if goal.kind == "frontier":  # counted per room (its first box stands for it)
@@ -229,23 +275,25 @@ class TopoStrategy:
         info.update(goal_room=g, goal_box=box, target=nav.pos[("box", box)],
                     door=self._door_pos(nav, box), goal_kind=goal.kind)
         cands = [nav.pos[("box", targets[c][0])][::-1] for c in targets]
-        return Decision(goal.cell, candidates=cands, info=info)
+        return Decision(goal.cell, candidates=cands, info=info, path=path)
 
-    def _finish(self, state: EpisodeState, stop: Decision) -> Decision:
+    def _finish(self, state: EpisodeState, views: DecisionViews, stop: Decision) -> Decision:
         """With no room left to visit, ``finish_frontiers`` sends the robot to the best open frontier
-        (:func:`.graph_frontiers.finishing_frontier`); else, or with none left, ``stop`` stands."""
-        if not self.finish_frontiers:
+        (:func:`.graph_frontiers.finishing_frontier`); else, or with none left (or no frontiers in this
+        mode), ``stop`` stands."""
+        if not self.finish_frontiers or views.frontiers is None:
             return stop
-        frontiers = self.open_frontiers(state.map.grid, (), state.visited, self._range_px(state))
+        frontiers = self.open_frontiers(views.frontiers, (), state.visited, self._range_px(state))
         return finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px)
 
     def _range_px(self, state) -> float:
-        return float(state.config.max_range) / float(self.world.spec.resolution)
+        return float(state.config.max_range) / self._resolution
 
-    def _tour_frontier(self, state, costs: np.ndarray, past: np.ndarray, unvisited) -> tuple | None:
-        """``(cell, path length)`` of the nearest reachable open frontier (rooms still to visit hiding
-        theirs) not measured from yet, or None."""
-        frontiers = self.open_frontiers(state.map.grid, unvisited, state.visited, self._range_px(state))
+    def _tour_frontier(self, state, grid: np.ndarray, costs: np.ndarray, past: np.ndarray,
+                       unvisited) -> tuple | None:
+        """``(cell, path length)`` of the nearest reachable open frontier of ``grid`` (rooms still to visit
+        hiding theirs) not measured from yet, or None."""
+        frontiers = self.open_frontiers(grid, unvisited, state.visited, self._range_px(state))
         return nearest_frontier(frontiers, costs, past, self.revisit_px)
 
     def _door_pos(self, nav, box):

@@ -146,11 +146,12 @@ def _door_cell(search: CellSearch, nav, box: int, topo, log: VisitLog, visited_g
 
 
 def goal_cell(nav, topo, log: VisitLog, box: int, boxes, costs: np.ndarray, past: np.ndarray,
-              grid: np.ndarray, visited_groups: set[int], *, revisit_px: float, junction_goals: bool,
+              grid: np.ndarray | None, visited_groups: set[int], *, revisit_px: float, junction_goals: bool,
               max_frontier_tries: int, frontier_near_px: float | None) -> Goal:
     """Where to measure next for the unvisited ``boxes`` of a room whose Ĝ^nav position is that of ``box``
     (the module docstring). ``costs``: path lengths on the accumulated map from the robot; ``past``: the
-    measurement cells ``[P, 2]``; ``visited_groups``: the rooms visited."""
+    measurement cells ``[P, 2]``; ``grid``: the map whose frontier cells the fallback takes (None: no
+    frontier fallback); ``visited_groups``: the rooms visited."""
     search = CellSearch(costs, past, revisit_px, nav.pos[("box", box)])
     cell = _room_cell(search, boxes, junction_goals)
     if cell is not None:
@@ -158,6 +159,8 @@ def goal_cell(nav, topo, log: VisitLog, box: int, boxes, costs: np.ndarray, past
     cell, door = _door_cell(search, nav, box, topo, log, visited_groups)
     if cell is not None:
         return Goal(cell, "door", door)
+    if grid is None:
+        return Goal(None, "measured" if search.spent else "unreachable")
     if log.n_tries(boxes, "frontier") >= max_frontier_tries:
         return Goal(None, "measured")
     fr = frontier_cells(grid)

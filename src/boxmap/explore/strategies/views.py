@@ -1,0 +1,76 @@
+"""Which map each step of a graph strategy reads: the one place its ``mode`` decides it.
+
+``mode="grid"``: every step reads the accumulated occupancy map (refinement, the door check, the visited
+shares, the open frontiers, planning, the final consolidation).
+
+``mode="paper"`` (paper §IV.E, §V): decisions and graph updates see only M̂_topo ⊕ M_laser, the rendering of
+the graph with the scan's known cells written over it (:func:`merged`). The prediction is refined on the
+crop of this scan's local map; the door check of :meth:`boxmap.mapping.topo.TopoGraph.update` reads the
+rendering of Ĝ_{t-1} with the scan over it (``check_view="merged"``) or the scan alone (``"scan"``); a room
+is visited by a measurement inside it (no seen share); no open frontiers; the frontier fallback goal of a
+room reads the frontier cells of the rendering of Ĝ_t with the scan over it (``local_frontiers``). A* plans
+on the accumulated map, as in the paper.
+
+``mode="compact"``: as ``paper``, and planning too reads the rendering of Ĝ_t with the scan over it, so
+nothing of the map's size is kept from one step to the next.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from boxmap.world.grid import UNKNOWN
+
+MODES = ("grid", "paper", "compact")
+CHECK_VIEWS = ("merged", "scan")
+
+
+def merged(base: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """M̂_topo ⊕ M_laser: ``base`` (a rendered graph) with the known cells of the scan ``local`` over it."""
+    out = np.array(base, dtype=np.uint8, copy=True)
+    np.copyto(out, local, where=local != UNKNOWN, casting="unsafe")
+    return out
+
+
+@dataclass
+class UpdateViews:
+    """The maps of the graph update: ``refine`` (its crop refines the prediction) and ``check`` (the door
+    check and snapping of :meth:`~boxmap.mapping.topo.TopoGraph.update`)."""
+
+    refine: np.ndarray
+    check: np.ndarray
+
+
+@dataclass
+class DecisionViews:
+    """The maps of the decision, after the update: ``visit`` (visited shares; None: measurements only),
+    ``frontiers`` (open, tour and finishing frontiers; None: none), ``fallback`` (whose frontier cells a
+    room's frontier fallback takes; None: no such fallback), ``plan`` (path lengths and paths; None: the
+    accumulated map, which the strategy reads there only)."""
+
+    visit: np.ndarray | None
+    frontiers: np.ndarray | None
+    fallback: np.ndarray | None
+    plan: np.ndarray | None
+
+
+def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_render: np.ndarray | None,
+                 check_view: str = "merged") -> UpdateViews:
+    """The maps of the update in ``mode`` from the accumulated ``grid`` (this scan included), the scan's
+    world-frame ``local`` map and ``prev_render`` (the rendering of Ĝ_{t-1}; needed unless ``grid``)."""
+    if mode == "grid":
+        return UpdateViews(grid, grid)
+    check = merged(prev_render, local) if check_view == "merged" else local
+    return UpdateViews(local, check)
+
+
+def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, topo,
+                   local_frontiers: bool = True) -> DecisionViews:
+    """The maps of the decision in ``mode`` (``topo``: Ĝ_t, after the update; ``grid``: the accumulated map,
+    read in ``grid`` mode only)."""
+    if mode == "grid":
+        return DecisionViews(grid, grid, grid, grid)
+    now = merged(topo.render(), local)
+    return DecisionViews(None, None, now if local_frontiers else None, now if mode == "compact" else None)
