@@ -130,3 +130,22 @@ def test_a_misspelled_strategy_key_fails_before_any_episode(tmp_path, monkeypatc
                          ("+eval.strategy_kwargs.gredy.alpha=0.6", "gredy")):
         with pytest.raises(BoxMapError, match=named):
             evaluate(cfg(tmp_path / "o", extra))
+
+
+def test_eval_mode_sets_every_graph_strategy_and_a_bad_one_fails(tmp_path, monkeypatch):
+    from boxmap.evaluation.run import strategy_kwargs_of
+
+    kw = strategy_kwargs_of(cfg(tmp_path, "eval.mode=paper").eval, ["greedy", "rh", "hybrid", "frontier"])
+    assert kw["greedy"]["mode"] == kw["rh"]["mode"] == kw["hybrid"]["mode"] == "paper"
+    assert "mode" not in kw["frontier"]
+    assert strategy_kwargs_of(cfg(tmp_path).eval, ["greedy"])["greedy"]["mode"] == "grid"
+    monkeypatch.setattr(batch, "run_one", lambda *a, **k: pytest.fail("an episode ran"))
+    with pytest.raises(BoxMapError, match="compakt"):
+        evaluate(cfg(tmp_path / "o", "eval.mode=compakt"))
+
+
+def test_memory_by_mode_graph_alone_or_with_the_grid(tmp_path):
+    paper = evaluate(cfg(tmp_path / "p", "eval.mode=paper", "eval.figures=false"))["strategies"]
+    grid = evaluate(cfg(tmp_path / "g", "eval.mode=grid", "eval.figures=false"))["strategies"]
+    assert paper["greedy"]["memory_bytes"] < paper["frontier"]["memory_bytes"] / 10  # the graph
+    assert grid["greedy"]["memory_bytes"] > grid["frontier"]["memory_bytes"]  # the grid and the graph

@@ -43,8 +43,9 @@ def test_oracle_is_a_lower_bound(runs):
     assert runs["oracle"].steps <= runs["rh_gt"].steps
 
 
-def test_graph_memory_is_the_graph(world, runs):
-    assert runs["greedy_gt"].memory_bytes < world.occupancy.size / 10
+def test_graph_memory_is_the_graph_and_the_grid_it_keeps(world, runs):
+    graph = runs["greedy_gt"].memory_bytes - world.occupancy.size  # grid mode keeps the accumulated map
+    assert 0 < graph < world.occupancy.size / 10
 
 
 def test_rh_tour_is_no_longer_than_greedy_on_the_same_graph(world):
@@ -115,7 +116,7 @@ def test_baselines_with_ground_truth_boxes_explore(world, name):
     assert res.coverage > 0.9
     assert res.snapshots[0].info["inputs"].shape == (2, 128, 128)
     if name == "hybrid":
-        assert res.memory_bytes == world.occupancy.size  # it keeps the geometric map
+        assert 0 < res.memory_bytes - world.occupancy.size < world.occupancy.size / 10  # map and graph
 
 
 def test_same_seed_same_episode(world):

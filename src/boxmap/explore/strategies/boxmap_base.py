@@ -36,6 +36,14 @@ abandoned ones do.
 The final map (M2, M3) is :meth:`TopoStrategy.final_graph` rendered: Ĝ^topo checked once against the
 whole accumulated map (``final_refine``, :meth:`boxmap.mapping.topo.TopoGraph.consolidated`).
 
+Which map each of these steps reads is the strategy's ``mode`` (:mod:`.views`): the accumulated map
+everywhere (``"grid"``, what is written above), or M̂_topo ⊕ M_laser for everything but A* (``"paper"``:
+refinement on the scan's crop, door check on the rendered Ĝ_{t-1} with the scan over it, visited by a
+measurement inside (or exact), no open frontiers, the graph as it stands as the final map), or for A* too
+(``"compact"``: the goal's path is planned on the rendering of Ĝ_t with the scan over it and handed to the
+episode as :attr:`~boxmap.explore.episode.Decision.path`). Hybrid's network input is the accumulated map in
+every mode; its mode sets the rest.
+
 The predictor is anything with ``predict(inputs [2, S, S], pose_rc) -> CropPrediction``
 (:mod:`boxmap.mapping.predictors`); ``predictor="oracle"`` uses the ground-truth boxes of each crop.
 """
@@ -148,7 +156,8 @@ class TopoStrategy:
             self._pred = self.predictor
         self._resolution = float(world.spec.resolution)
         self.topo = TopoGraph(tuple(world.occupancy.shape), **self.topo_kwargs)
-        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8) if self.input_mode == "occupancy" else None
+        occ = self.input_mode == "occupancy"
+        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8) if occ else None
         self._log = VisitLog()
         self._grid_bytes = int(world.occupancy.size)
         self._grid = None
