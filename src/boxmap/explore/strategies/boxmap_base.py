@@ -128,6 +128,9 @@ class TopoStrategy:
     check_view: str = "merged"
     """``paper``/``compact``: the door check of the update reads the rendering of Ĝ_{t-1} with the scan over
     it (``"merged"``) or the scan alone (``"scan"``)."""
+    refine_view: str = "scan"
+    """``paper``/``compact``: the prediction is refined on the crop of the scan (``"scan"``) or of the
+    rendering of Ĝ_{t-1} with the scan over it (``"merged"``)."""
     local_frontiers: bool = True
     """``paper``/``compact``: the frontier fallback goal of a room takes the frontier cells of M̂_topo ⊕
     M_laser (False: no frontier fallback)."""
@@ -140,8 +143,9 @@ class TopoStrategy:
             raise ValueError(f"input_mode must be 'graph' or 'occupancy', got {self.input_mode!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        if self.check_view not in CHECK_VIEWS:
-            raise ValueError(f"check_view must be one of {', '.join(CHECK_VIEWS)}, got {self.check_view!r}")
+        for k in ("check_view", "refine_view"):
+            if getattr(self, k) not in CHECK_VIEWS:
+                raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
         self._pred = None
 
     # --- episode hooks ---------------------------------------------------------------------------------
@@ -207,7 +211,7 @@ class TopoStrategy:
         inputs = self.model_input(state, prev_render)
         refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
         grid = state.map.grid if self.mode == "grid" else None
-        up = update_views(self.mode, grid, state.last_local, prev_render, self.check_view)
+        up = update_views(self.mode, grid, state.last_local, prev_render, self.check_view, self.refine_view)
         pred = graph_step(self.topo, self._pred, inputs, pose, up.refine, refine, self.refine_kwargs,
                           check_map=up.check)
         if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode

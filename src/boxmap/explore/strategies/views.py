@@ -5,7 +5,8 @@ shares, the open frontiers, planning, the final consolidation).
 
 ``mode="paper"`` (paper §IV.E, §V): decisions and graph updates see only M̂_topo ⊕ M_laser, the rendering of
 the graph with the scan's known cells written over it (:func:`merged`). The prediction is refined on the
-crop of this scan's local map; the door check of :meth:`boxmap.mapping.topo.TopoGraph.update` reads the
+crop of this scan's local map (``refine_view="scan"``) or of the rendering of Ĝ_{t-1} with the scan over it
+(``"merged"``); the door check of :meth:`boxmap.mapping.topo.TopoGraph.update` reads the
 rendering of Ĝ_{t-1} with the scan over it (``check_view="merged"``) or the scan alone (``"scan"``); a room
 is visited by a measurement inside it (no seen share); no open frontiers; the frontier fallback goal of a
 room reads the frontier cells of the rendering of Ĝ_t with the scan over it (``local_frontiers``). A* plans
@@ -57,13 +58,13 @@ class DecisionViews:
 
 
 def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_render: np.ndarray | None,
-                 check_view: str = "merged") -> UpdateViews:
+                 check_view: str = "merged", refine_view: str = "scan") -> UpdateViews:
     """The maps of the update in ``mode`` from the accumulated ``grid`` (this scan included), the scan's
     world-frame ``local`` map and ``prev_render`` (the rendering of Ĝ_{t-1}; needed unless ``grid``)."""
     if mode == "grid":
         return UpdateViews(grid, grid)
-    check = merged(prev_render, local) if check_view == "merged" else local
-    return UpdateViews(local, check)
+    both = merged(prev_render, local) if "merged" in (check_view, refine_view) else None
+    return UpdateViews(both if refine_view == "merged" else local, both if check_view == "merged" else local)
 
 
 def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, topo,
