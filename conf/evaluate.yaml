@@ -27,6 +27,10 @@ eval:
   seed: 0                # base of the start seeds
   figures: true          # progression_<strategy>.png of the first episode of each strategy
   progress: true
+  min_frontier: 5        # frontier length (cells) that counts, for every strategy that uses frontiers
+  pareto: false          # after the evaluation: Greedy with the network at each pareto threshold, with
+                         # no boxes and with ground-truth boxes -> out/pareto.json, out/pareto.png
+  pareto_thresholds: [0.3, 0.5, 0.7, 0.9]   # existence thresholds of the network's points
   explore:               # boxmap.explore.episode.ExploreConfig
     max_updates: 60
     max_steps: 5000

@@ -15,7 +15,6 @@ frontier_near_px: 8.0      # the frontier fallback only takes frontiers this nea
 finish_frontiers: true     # with no room left, look at the open frontiers before stopping
 tour_frontiers: true       # open frontiers compete with the rooms during the tour
 tour_frontier_weight: 1.0  # ... at this weight on their path length
-finish_min_frontier: 5     # frontier length (cells) that counts
 finish_lam: 0.05           # information-gain weight of the finishing frontiers' reward
 finish_known_share: 0.95   # a room box hides its frontiers once this share of it is known
 finish_edge_px: 0.0        # frontiers this far inside a room box's edge still count

@@ -36,7 +36,8 @@ def test_writes_every_output_and_a_rerun_skips_finished_episodes(tmp_path, monke
         assert set(s["strategies"][name]) == {"steps", "updates", "memory_bytes", "ssim", "hamming",
                                               "room_recall", "room_precision", "coverage", "episodes"}
         assert s["strategies"][name]["episodes"] == 1
-    assert s["strategies"]["greedy"]["memory_bytes"] < s["strategies"]["frontier"]["memory_bytes"]
+    # grid mode keeps the accumulated grid and the graph: charged more than the frontier's grid alone
+    assert s["strategies"]["greedy"]["memory_bytes"] > s["strategies"]["frontier"]["memory_bytes"]
     rows = list(csv.DictReader(open(out / "episodes.csv")))
     assert [r["strategy"] for r in rows] == ["greedy", "frontier"]
     table = (out / "table.md").read_text()

@@ -57,7 +57,7 @@ def test_summary_means_skip_undefined_values_and_the_labels_name_the_mode():
 
 def test_pareto_writes_every_predictor_and_a_two_panel_figure(tmp_path):
     out = tmp_path / "ev"
-    evaluate(cfg(out, "eval.strategies=[frontier]", "+eval.pareto=true", "+eval.pareto_thresholds=[0.5,0.9]",
+    evaluate(cfg(out, "eval.strategies=[frontier]", "eval.pareto=true", "eval.pareto_thresholds=[0.5,0.9]",
                  "eval.explore.max_updates=3"))
     p = json.loads((out / "pareto.json").read_text())
     assert set(p) == {"network", "none", "oracle"}

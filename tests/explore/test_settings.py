@@ -12,6 +12,7 @@ from boxmap.errors import BoxMapError
 from boxmap.explore.settings import (
     NESTED,
     conf_settings,
+    frontier_size_field,
     mapping_names,
     refine_names,
     setting_names,
@@ -20,6 +21,7 @@ from boxmap.explore.settings import (
 from boxmap.explore.strategies import CLASSES, DEFAULT_STRATEGIES, make_strategy
 from boxmap.mapping.refine import refine_prediction, snap_box, snap_doors
 from boxmap.mapping.topo import TopoGraph
+from boxmap.pathing import DEFAULT_MIN_FRONTIER
 
 
 def _default(f: dataclasses.Field):
@@ -41,9 +43,18 @@ def e():
 
 @pytest.mark.parametrize("name", DEFAULT_STRATEGIES)
 def test_strategy_group_is_the_dataclass_defaults(e, name):
+    shared = ("topo_kwargs", "refine_kwargs", frontier_size_field(name))  # from eval.mapping, ... below
     fields = [f for f in dataclasses.fields(CLASSES[name]) if f.name not in ("predictor", "name")]
-    code = {f.name: _default(f) for f in fields if f.name not in ("topo_kwargs", "refine_kwargs")}
+    code = {f.name: _default(f) for f in fields if f.name not in shared}
     _same(e["strategies_cfg"][name], code)
+
+
+@pytest.mark.parametrize("name", [s for s in DEFAULT_STRATEGIES if s != "oracle"])
+def test_one_minimum_frontier_size_for_every_strategy(e, name):
+    field = {f.name: f for f in dataclasses.fields(CLASSES[name])}[frontier_size_field(name)]
+    assert e["min_frontier"] == DEFAULT_MIN_FRONTIER == field.default
+    kw = strategy_settings(name, e["strategies_cfg"], e["mapping"], e["refine"], min_frontier=7)
+    assert kw[frontier_size_field(name)] == 7
 
 
 def test_mapping_group_is_the_graph_defaults(e):
@@ -66,7 +77,8 @@ def test_refine_group_is_the_refine_defaults(e):
 
 @pytest.mark.parametrize("name", ["greedy", "rh", "hybrid", "greedy_gt", "frontier", "frontier_nn", "oracle"])
 def test_configured_strategy_equals_the_default_one(e, name):
-    kw = strategy_settings(name, e["strategies_cfg"], e["mapping"], e["refine"])
+    kw = strategy_settings(name, e["strategies_cfg"], e["mapping"], e["refine"],
+                           min_frontier=e["min_frontier"])
     assert set(kw) == set(setting_names(name))
     a, b = make_strategy(name, predictor="oracle", **kw), make_strategy(name, predictor="oracle")
     for f in dataclasses.fields(a):

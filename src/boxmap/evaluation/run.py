@@ -26,8 +26,8 @@ def strategy_kwargs_of(e, strategies) -> dict[str, dict]:
     groups, mapping, refine = (_container(e.get(k)) for k in ("strategies_cfg", "mapping", "refine"))
     overrides = _container(e.get("strategy_kwargs"))
     names = list(dict.fromkeys([*strategies, *overrides]))
-    mode = e.get("mode")
-    return {s: strategy_settings(s, groups, mapping, refine, overrides.get(s), mode) for s in names}
+    mode, size = e.get("mode"), e.get("min_frontier")
+    return {s: strategy_settings(s, groups, mapping, refine, overrides.get(s), mode, size) for s in names}
 
 
 def evaluate(cfg) -> dict:

@@ -27,6 +27,14 @@ GRAPH_STATE = ("shape", "rooms", "doors", "same_room", "n_updates", "_next_room"
 """Fields of :class:`~boxmap.mapping.topo.TopoGraph` that are its state, not thresholds."""
 NESTED = ("topo_kwargs", "refine_kwargs", "final_kwargs")
 """Keyword-dict settings: an override updates them key by key."""
+FRONTIER_SIZE = {"frontier": "min_frontier", "frontier_nn": "min_frontier"}
+"""Each strategy's field for the minimum frontier size (the graph strategies': ``finish_min_frontier``),
+which ``eval.min_frontier`` sets for all of them."""
+
+
+def frontier_size_field(name: str) -> str:
+    """The field of strategy ``name`` that takes the shared minimum frontier size."""
+    return FRONTIER_SIZE.get(name, "finish_min_frontier")
 
 
 def setting_names(name: str) -> list[str]:
@@ -60,10 +68,12 @@ def _check(where: str, keys, known) -> None:
 
 
 def strategy_settings(name: str, groups: dict, mapping: dict | None = None, refine: dict | None = None,
-                      overrides: dict | None = None, mode: str | None = None) -> dict:
+                      overrides: dict | None = None, mode: str | None = None,
+                      min_frontier: int | None = None) -> dict:
     """The keywords of ``make_strategy(name, ...)``: its group's settings (``groups[name]``, the ground-truth
     variants reading their base's), ``mapping`` and ``refine`` as a graph strategy's ``topo_kwargs`` and
-    ``refine_kwargs``, ``mode`` (``eval.mode``, None: the group's) as a graph strategy's ``mode``, then
+    ``refine_kwargs``, ``mode`` (``eval.mode``, None: the group's) as a graph strategy's ``mode``,
+    ``min_frontier`` (``eval.min_frontier``) as its minimum frontier size (:func:`frontier_size_field`), then
     ``overrides`` (the keyword dicts updated key by key). Unknown strategy names, keys and modes raise
     :class:`~boxmap.errors.BoxMapError` naming them."""
     _check_name(name)
@@ -75,6 +85,8 @@ def strategy_settings(name: str, groups: dict, mapping: dict | None = None, refi
             if mode not in MODES:
                 raise BoxMapError(f"unknown mode {mode!r} (known: {', '.join(MODES)})")
             kw["mode"] = mode
+    if min_frontier is not None and name != "oracle":
+        kw[frontier_size_field(name)] = int(min_frontier)
     for k, v in (overrides or {}).items():
         kw[k] = {**kw.get(k, {}), **v} if k in NESTED and isinstance(v, dict) else v
     _check(f"strategy {name}", kw, setting_names(name))
@@ -93,8 +105,10 @@ def conf_group(group: str, option: str = "default") -> dict:
 
 
 def conf_settings(name: str, overrides: dict | None = None, mode: str | None = None) -> dict:
-    """:func:`strategy_settings` of ``name`` from ``conf/`` alone (what ``python -m boxmap.explore`` runs)."""
+    """:func:`strategy_settings` of ``name`` from ``conf/`` alone (what ``python -m boxmap.explore`` runs),
+    with the evaluation's shared ``eval.min_frontier``."""
     _check_name(name)
     group = GROUP_OF.get(name, name)
+    min_frontier = compose("evaluate").eval.min_frontier
     return strategy_settings(name, {group: conf_group("strategy", group)}, conf_group("mapping"),
-                             conf_group("refine"), overrides, mode)
+                             conf_group("refine"), overrides, mode, min_frontier)

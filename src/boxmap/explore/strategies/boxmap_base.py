@@ -64,7 +64,7 @@ from boxmap.mapping.nav import build_nav
 from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
-from boxmap.pathing import astar_mask, dijkstra_costs, traversable_mask
+from boxmap.pathing import DEFAULT_MIN_FRONTIER, astar_mask, dijkstra_costs, traversable_mask
 
 
 @dataclass
@@ -103,7 +103,7 @@ class TopoStrategy:
     at one when it is nearer (path length x ``tour_frontier_weight``) than the next room's goal, rather
     than coming back for it when the graph is exhausted."""
     tour_frontier_weight: float = 1.0
-    finish_min_frontier: int = 5
+    finish_min_frontier: int = DEFAULT_MIN_FRONTIER
     """Frontier length (cells) that counts: a doorway (6-7 px), not a shadowed corner."""
     finish_lam: float = 0.05
     """Information-gain weight of the finishing frontiers' reward (C3's ``lam``)."""
