@@ -84,6 +84,12 @@ def _cell(v, fmt: str) -> str:
     return "–" if v is None else format(v, fmt)
 
 
+def memory_class(strategy: str, mode: str) -> str:
+    """How M1 grows: a graph strategy in ``grid`` mode keeps the accumulated grid too (``O(N^2)``)."""
+    graph = MEMORY_CLASS.get(strategy, "") == "O(M^2)" and strategy != "oracle"
+    return "O(N^2)" if graph and mode == "grid" else MEMORY_CLASS.get(strategy, "")
+
+
 def table_markdown(summary: dict, det: dict | None = None) -> str:
     """Table I's layout: one row per strategy, R1, R2, M1, M2, M3, room recall and precision, coverage."""
     mode = summary.get("mode", "grid")
@@ -96,7 +102,7 @@ def table_markdown(summary: dict, det: dict | None = None) -> str:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s, v in summary["strategies"].items():
-        name, mem = row_label(s, mode), MEMORY_CLASS.get(s, "")
+        name, mem = row_label(s, mode), memory_class(s, mode)
         if not v["episodes"]:
             lines.append(f"| {name} | – | – | {mem} | – | – | – | – | – | 0 |")
             continue
