@@ -83,10 +83,10 @@ def draw_pareto(points: dict[str, list[dict]], mode: str = "grid"):
             color, fmt = STYLE.get(name, ("black", "o"))
             xs, ys = [p["steps"] for p in pts], [p[key] for p in pts]
             ax.plot(xs, ys, fmt, color=color, ms=9 if fmt == "*" else 6, label=f"predictor: {name}")
-            for p, x, y in zip(pts, xs, ys, strict=True):
-                if p["knob"] is not None:
+            for k, (p, x, y) in enumerate(zip(pts, xs, ys, strict=True)):
+                if p["knob"] is not None:  # labels above and below in turn: neighbours do not overlap
                     ax.annotate(f"{p['knob'][:3]} {p['value']:g}", (x, y), textcoords="offset points",
-                                xytext=(4, 4), fontsize=7, color=color)
+                                xytext=(4, 6 if k % 2 == 0 else -11), fontsize=7, color=color)
         ax.set_xlabel("steps (cells traversed, mean per episode)")
         ax.set_ylabel(ylabel)
         ax.set_title(f"{title}, BoxMap Greedy ({mode})", fontsize=9)
