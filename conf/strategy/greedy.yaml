@@ -23,5 +23,5 @@ final_kwargs: {}           # keywords of TopoGraph.consolidated
 memory: graph              # grid: the accumulated map is kept whatever the mode (Hybrid's input)
 mode: grid                 # the map each step reads: grid | paper | compact (eval.mode sets it)
 check_view: merged         # paper/compact door check: merged (rendered graph + scan) | scan
-refine_view: scan          # paper/compact refinement on the crop of: scan | merged (rendered graph + scan)
+refine_view: merged        # paper/compact refinement on the crop of: merged (rendered graph + scan) | scan
 local_frontiers: true      # paper/compact: a room's frontier fallback on the rendered graph + scan

@@ -128,7 +128,7 @@ class TopoStrategy:
     check_view: str = "merged"
     """``paper``/``compact``: the door check of the update reads the rendering of Ĝ_{t-1} with the scan over
     it (``"merged"``) or the scan alone (``"scan"``)."""
-    refine_view: str = "scan"
+    refine_view: str = "merged"
     """``paper``/``compact``: the prediction is refined on the crop of the scan (``"scan"``) or of the
     rendering of Ĝ_{t-1} with the scan over it (``"merged"``)."""
     local_frontiers: bool = True
