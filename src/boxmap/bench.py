@@ -53,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--model", default="small", help="model config (conf/model) of the training steps")
     g = add("decide", "ms per update from scan to goal of the graph strategies, by part (1 torch thread)")
     g.add_argument("--strategies", nargs="+", default=["greedy", "rh"])
+    g.add_argument("--modes", nargs="+", default=["paper", "compact", "grid"], help="graph strategy modes")
     g.add_argument("--models", nargs="+", default=["small", "paper"],
                    help="small: the shipped weights; another conf/model name: an untrained net, timing only")
     g.add_argument("--rooms", type=int, nargs="+", default=[5, 12], help="generated plans of these sizes")
@@ -92,7 +93,8 @@ def run_decide(args: argparse.Namespace) -> dict:
     real = largest_real_plan(args.data)
     if real is not None:
         worlds[f"largest-real:{real[0]}"] = real[1]
-    res = bench_decide(worlds, tuple(args.strategies), tuple(args.models), tuple(args.seeds), kw)
+    res = bench_decide(worlds, tuple(args.strategies), tuple(args.models), tuple(args.seeds), kw,
+                       modes=tuple(args.modes))
     return {"threads": 1, "seeds": args.seeds, "strategy_kwargs": kw,
             "real_plans": "found" if real is not None else f"skipped ({args.data} absent)", "plans": res}
 

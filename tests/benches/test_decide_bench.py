@@ -43,9 +43,11 @@ def test_bench_decide_reports_every_part(world):
     res = decide.bench_decide({"tiny": world}, strategies=("greedy",), models=("small", "paper"),
                               seeds=(0,), warmup=False)
     assert res["tiny"]["grid"] == list(world.occupancy.shape)
-    for m in ("small", "paper"):
-        assert list(res["tiny"]["greedy"][m]) == KEYS
-        assert res["tiny"]["greedy"][m]["updates"] > 0
+    assert list(res["tiny"]["greedy"]) == ["paper", "compact", "grid"]
+    for mode in ("paper", "compact", "grid"):
+        for m in ("small", "paper"):
+            assert list(res["tiny"]["greedy"][mode][m]) == KEYS
+            assert res["tiny"]["greedy"][mode][m]["updates"] > 0
 
 
 def test_cli_skips_a_missing_data_folder(tmp_path, capsys):
@@ -53,4 +55,4 @@ def test_cli_skips_a_missing_data_folder(tmp_path, capsys):
                        "--models", "small", "--data", str(tmp_path / "none")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["real_plans"].startswith("skipped") and list(out["plans"]) == ["generated-2-rooms"]
-    assert list(out["plans"]["generated-2-rooms"]["greedy"]["small"]) == KEYS
+    assert list(out["plans"]["generated-2-rooms"]["greedy"]["paper"]["small"]) == KEYS

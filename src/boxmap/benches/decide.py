@@ -139,8 +139,9 @@ def summarize_ms(updates: list[dict]) -> dict:
 
 
 def bench_decide(worlds: dict, strategies=("greedy", "rh"), models=("small", "paper"), seeds=(0, 1),
-                 strategy_kwargs=None, weights=None, warmup: bool = True) -> dict:
-    """``{plan: {"grid": [H, W], strategy: {model: summarize_ms(...)}}}`` with one torch thread.
+                 strategy_kwargs=None, weights=None, warmup: bool = True,
+                 modes=("paper", "compact", "grid")) -> dict:
+    """``{plan: {"grid": [H, W], strategy: {mode: {model: summarize_ms(...)}}}}`` with one torch thread.
 
     ``worlds``: ``{name: Raster}``. ``warmup`` runs one short episode first (numba compiles, torch
     allocates) and drops its times."""
@@ -150,16 +151,18 @@ def bench_decide(worlds: dict, strategies=("greedy", "rh"), models=("small", "pa
     try:
         preds = predictors(models, weights)
         out: dict = {}
+        short = {**explore, "max_updates": 2}
         for name, world in worlds.items():
             res: dict = {"grid": list(world.occupancy.shape)}
             for s in strategies:
-                res[s] = {}
-                for m, (timed, source) in preds.items():
-                    if warmup:
-                        time_decisions(world, s, timed, source, seeds[:1], strategy_kwargs,
-                                       {**explore, "max_updates": 2})
-                    ups = time_decisions(world, s, timed, source, seeds, strategy_kwargs, explore)
-                    res[s][m] = summarize_ms(ups)
+                res[s] = {mode: {} for mode in modes}
+                for mode in modes:
+                    kw = {"mode": mode, **(strategy_kwargs or {})}
+                    for m, (timed, source) in preds.items():
+                        if warmup:
+                            time_decisions(world, s, timed, source, seeds[:1], kw, short)
+                        ups = time_decisions(world, s, timed, source, seeds, kw, explore)
+                        res[s][mode][m] = summarize_ms(ups)
             out[name] = res
         return out
     finally:
