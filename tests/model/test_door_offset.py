@@ -12,17 +12,9 @@ def test_door_offset_shifts_across_the_wall_only():
     torch.testing.assert_close(b - a, torch.tensor([[0.0, 0.02, 0.0, 0.02]]))
 
 
-def test_net_with_door_offset_adds_a_head_output_and_stays_symmetric():
+def test_net_with_door_offset_adds_a_head_output_and_stays_symmetric(tiny_net_kwargs):
     torch.manual_seed(0)
-    kw = dict(
-        backbone_channels=[8, 8, 16, 16],
-        d_model=32,
-        nhead=2,
-        num_encoder_layers=1,
-        num_decoder_layers=1,
-        dim_feedforward=32,
-        num_queries=4,
-    )
+    kw = tiny_net_kwargs
     net = BoxMapNet(**kw, door_max_offset=0.03)
     base = BoxMapNet(**kw)
     assert sum(p.numel() for p in net.parameters()) > sum(p.numel() for p in base.parameters())
