@@ -88,3 +88,15 @@ def test_cli_takes_the_strategy_group_and_rejects_a_misspelled_setting(tmp_path,
     assert run(explore_main, [*args, "--set", "lamm=0.2", "--out", str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "lamm" in err[0]
+
+
+def test_cli_mode_reaches_the_graph_strategy(tmp_path):
+    args = ["--strategy", "greedy_gt", "--plan-seed", "0", "--rooms", "4", "--seed", "0"]
+    assert explore_main([*args, "--mode", "paper", "--out", str(tmp_path / "paper")]) == 0
+    assert explore_main([*args, "--mode", "grid", "--out", str(tmp_path / "grid")]) == 0
+    paper = json.loads((tmp_path / "paper" / "episode.json").read_text())
+    grid = json.loads((tmp_path / "grid" / "episode.json").read_text())
+    # the graph alone against the graph and the accumulated grid it keeps
+    assert paper["memory_bytes"] < grid["memory_bytes"]
+    with pytest.raises(SystemExit):
+        explore_main([*args, "--mode", "papr", "--out", str(tmp_path / "bad")])

@@ -22,6 +22,7 @@ from boxmap.explore.figures import progression_fig4
 from boxmap.explore.metrics import episode_metrics
 from boxmap.explore.settings import conf_settings
 from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStrategy, final_map, make_strategy
+from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
 from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
@@ -41,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--rooms", type=int, default=5, help="rooms of the generated plan when --plan is absent")
     p.add_argument("--strategy", choices=STRATEGIES, default="frontier", help="exploration strategy")
+    p.add_argument("--mode", choices=MODES, help="graph strategies: paper | compact | grid (default: the "
+                   "group's, grid; docs/design.md)")
     p.add_argument("--seed", type=int, default=0, help="seed of the start pose and the sensor noise")
     p.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"), help="start cell (default: random)")
     p.add_argument("--max-updates", type=int, default=60, help="cap on measurement updates")
@@ -67,7 +70,7 @@ def _strategy(args, predictor):
         over["lam"] = args.lam
     if args.alpha is not None and issubclass(CLASSES[args.strategy], TopoStrategy):
         over["alpha"] = args.alpha
-    return make_strategy(args.strategy, predictor=predictor, **conf_settings(args.strategy, over))
+    return make_strategy(args.strategy, predictor=predictor, **conf_settings(args.strategy, over, args.mode))
 
 
 def _predictor(args):
