@@ -9,11 +9,15 @@ import numpy as np
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Maximal runs ``[a, b)`` of True in a 1-D mask."""
-    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
-    d = np.diff(m.astype(np.int8))
-    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+def _column_runs(mask: np.ndarray) -> list[tuple[int, int, int]]:
+    """Maximal runs ``[a, b)`` of True down each column ``j`` of a 2-D mask, as ``(j, a, b)`` ordered by
+    column, then by row: every column at once (one numpy pass, not one per column)."""
+    pad = np.zeros((mask.shape[0] + 2, mask.shape[1]), np.int8)
+    pad[1:-1] = mask
+    d = np.diff(pad, axis=0).T  # [columns, rows + 1]: +1 where a run starts, -1 past its end
+    js, starts = np.nonzero(d == 1)
+    _, ends = np.nonzero(d == -1)
+    return list(zip(js.tolist(), starts.tolist(), ends.tolist(), strict=True))
 
 
 def door_openings(
@@ -59,22 +63,21 @@ def _openings_through_walls(o: np.ndarray, f: np.ndarray, t: int, axis: int, doo
     seen = f[:, left] & f[:, right]
     wf &= clear
     out = []
-    for j in np.flatnonzero(wf.any(axis=0)):
+    for j, a, b in _column_runs(wf):
         c = j + 1
-        for a, b in _runs(wf[:, j]):
-            if not (door_side[0] <= b - a <= door_side[1]) or a == 0 or b >= s:
-                continue
-            if not (wo[a - 1, j] and wo[b, j]) or not (clear[a - 1, j] or clear[b, j]):
-                continue
-            if not (f[a:b, j].any() and f[a:b, c + t].any()) or not (
-                seen[a - 1, j] or seen[b, j] or seen[a:b, j].any()
-            ):
-                continue  # seen through: free measured on both sides
-            mid, half = c + t / 2, (b - a) / 2
-            if axis == 0:
-                out.append(((mid - half, a, mid + half, b), axis, (c, a, c + t, b)))
-            else:
-                out.append(((a, mid - half, b, mid + half), axis, (a, c, b, c + t)))
+        if not (door_side[0] <= b - a <= door_side[1]) or a == 0 or b >= s:
+            continue
+        if not (wo[a - 1, j] and wo[b, j]) or not (clear[a - 1, j] or clear[b, j]):
+            continue
+        if not (f[a:b, j].any() and f[a:b, c + t].any()) or not (
+            seen[a - 1, j] or seen[b, j] or seen[a:b, j].any()
+        ):
+            continue  # seen through: free measured on both sides
+        mid, half = c + t / 2, (b - a) / 2
+        if axis == 0:
+            out.append(((mid - half, a, mid + half, b), axis, (c, a, c + t, b)))
+        else:
+            out.append(((a, mid - half, b, mid + half), axis, (a, c, b, c + t)))
     return out
 
 
