@@ -25,3 +25,4 @@ mode: grid                 # the map each step reads: grid | paper | compact (ev
 check_view: merged         # paper/compact door check: merged (rendered graph + scan) | scan
 refine_view: merged        # paper/compact refinement on the crop of: merged (rendered graph + scan) | scan
 local_frontiers: true      # paper/compact: a room's frontier fallback on the rendered graph + scan
+graph_frontiers: true      # paper/compact: frontiers of the rendered graph + scan (false: the paper's stop)

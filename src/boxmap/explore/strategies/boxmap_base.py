@@ -134,6 +134,9 @@ class TopoStrategy:
     local_frontiers: bool = True
     """``paper``/``compact``: the frontier fallback goal of a room takes the frontier cells of M̂_topo ⊕
     M_laser (False: no frontier fallback)."""
+    graph_frontiers: bool = True
+    """``paper``/``compact``: the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (free
+    space of the scan that no room of the graph explains); False: none, the paper's stop rule."""
     name: str = "greedy"
 
     def __post_init__(self) -> None:
@@ -217,7 +220,8 @@ class TopoStrategy:
         if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode
             self._prev_grid = state.map.grid.copy()
         self._grid = grid
-        views = decision_views(self.mode, grid, state.last_local, self.topo, self.local_frontiers)
+        views = decision_views(self.mode, grid, state.last_local, self.topo, self.local_frontiers,
+                               self.graph_frontiers)
         nav = build_nav(self.topo, (pose[1] + 0.5, pose[0] + 0.5), alpha=self.alpha)
         rooms = rooms_left(self.topo, nav, state.visited, views.visit, self.seen_share, self.exact_visited)
         n = len(nav.groups)
@@ -265,7 +269,8 @@ class TopoStrategy:
             if goal.cell is not None and tour_f is not None and \
                     tour_f[1] * self.tour_frontier_weight < costs[goal.cell]:
                 info.update(goal_kind="frontier (on the way)")
-                return Decision(tour_f[0], info=info)
+                path = astar_mask(mask, pose, tour_f[0]).cells if self.mode == "compact" else None
+                return Decision(tour_f[0], info=info, path=path)
             if goal.cell is not None:
                 path = astar_mask(mask, pose, goal.cell).cells if self.mode == "compact" else None
                 return self._go(goal, g, box, nav, targets, rooms, info, path)
@@ -297,7 +302,14 @@ class TopoStrategy:
         if not self.finish_frontiers or views.frontiers is None:
             return stop
         frontiers = self.open_frontiers(views.frontiers, (), state.visited, self._range_px(state))
-        return finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px)
+        lam, revisit = self.finish_lam, self.revisit_px
+        if self.mode != "compact":  # the gain on the frontiers' own map; A* reach on the accumulated one
+            return finishing_frontier(state, frontiers, stop, lam, revisit, views.frontiers)
+        mask, costs = self._reach(state, views.plan)
+        d = finishing_frontier(state, frontiers, stop, lam, revisit, views.frontiers, costs)
+        if d.goal is not None:
+            d.path = astar_mask(mask, state.robot.cell, d.goal).cells
+        return d
 
     def _range_px(self, state) -> float:
         return float(state.config.max_range) / self._resolution

@@ -51,23 +51,25 @@ class FrontierStrategy:
 
 
 def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit_px: float,
-                    info: dict | None = None) -> Decision:
+                    info: dict | None = None, costs: np.ndarray | None = None) -> Decision:
     """The reachable frontier with the highest reward, skipping goals already measured from.
 
     Reachability is on the accumulated map with the episode's inflation (one Dijkstra from the robot);
     a frontier whose preferred cell is unreachable goes to its nearest reachable cell. With none left the
     reason is ``unreachable`` (some could not be reached) or ``exhausted`` (only measured-from goals).
+    ``costs``: path lengths from the robot computed elsewhere (another map), instead.
     """
     grid, pose = state.map.grid, state.robot.cell
     info = dict(info or {})
     cands = [f.centroid for f in frontiers]
-    mask = traversable_mask(
-        grid,
-        unknown_traversable=state.config.unknown_traversable,
-        inflation_px=state.inflation_px,
-        release_rc=(pose,),
-    )
-    costs = dijkstra_costs(mask, pose)
+    if costs is None:
+        mask = traversable_mask(
+            grid,
+            unknown_traversable=state.config.unknown_traversable,
+            inflation_px=state.inflation_px,
+            release_rc=(pose,),
+        )
+        costs = dijkstra_costs(mask, pose)
     visited = np.array(state.visited, dtype=float).reshape(-1, 2)
     n_unreachable = 0
     for k in np.argsort(-np.asarray(rewards), kind="stable"):

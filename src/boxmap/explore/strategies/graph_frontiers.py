@@ -71,14 +71,17 @@ def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px:
 
 
 def finishing_frontier(state: EpisodeState, frontiers, stop: Decision, lam: float,
-                       revisit_px: float) -> Decision:
+                       revisit_px: float, gain_map: np.ndarray | None = None,
+                       costs: np.ndarray | None = None) -> Decision:
     """With no room left to visit: the best of the open ``frontiers`` by C3's reward and rules
-    (:func:`.frontier.choose_frontier`), or ``stop`` when none is left (or reachable)."""
+    (:func:`.frontier.choose_frontier`), or ``stop`` when none is left (or reachable). The information
+    gain is counted on ``gain_map`` (None: the accumulated map); ``costs``: the path lengths to reach
+    them by (None: on the accumulated map)."""
     if not frontiers:
         return stop
-    grid = state.map.grid
+    grid = state.map.grid if gain_map is None else gain_map
     rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=lam, radius_px=64.0)
-    d = choose_frontier(state, frontiers, rewards, revisit_px, info=dict(stop.info or {}))
+    d = choose_frontier(state, frontiers, rewards, revisit_px, info=dict(stop.info or {}), costs=costs)
     if d.goal is None:
         return stop
     d.info.update(goal_kind="frontier (graph exhausted)")

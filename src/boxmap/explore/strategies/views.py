@@ -68,10 +68,12 @@ def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_ren
 
 
 def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, topo,
-                   local_frontiers: bool = True) -> DecisionViews:
+                   local_frontiers: bool = True, graph_frontiers: bool = False) -> DecisionViews:
     """The maps of the decision in ``mode`` (``topo``: Ĝ_t, after the update; ``grid``: the accumulated map,
-    read in ``grid`` mode only)."""
+    read in ``grid`` mode only). ``graph_frontiers``: in ``paper``/``compact`` the open, tour and finishing
+    frontiers are those of M̂_topo ⊕ M_laser (the scan's free space the graph does not explain)."""
     if mode == "grid":
         return DecisionViews(grid, grid, grid, grid)
     now = merged(topo.render(), local)
-    return DecisionViews(None, None, now if local_frontiers else None, now if mode == "compact" else None)
+    return DecisionViews(None, now if graph_frontiers else None, now if local_frontiers else None,
+                         now if mode == "compact" else None)
