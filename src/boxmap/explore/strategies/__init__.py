@@ -34,16 +34,6 @@ CLASSES = {"greedy": GreedyStrategy, "rh": RHStrategy, "frontier": FrontierStrat
            "greedy_gt": GreedyStrategy, "rh_gt": RHStrategy}
 """The dataclass of each strategy name (its fields: the strategy's settings)."""
 
-LABELS = {
-    "greedy": "BoxMap Greedy (C1)",
-    "rh": "BoxMap RH (C2)",
-    "frontier": "Occ. Standard (C3)",
-    "frontier_nn": "Occ. NN (C4)",
-    "hybrid": "Occ. RH / Hybrid (C5)",
-    "oracle": "Oracle (lower bound)",
-    "greedy_gt": "BoxMap Greedy, GT boxes",
-    "rh_gt": "BoxMap RH, GT boxes",
-}
 MEMORY_CLASS = {"greedy": "O(M^2)", "rh": "O(M^2)", "frontier": "O(N^2)", "frontier_nn": "O(N^2)",
                 "hybrid": "O(N^2)", "oracle": "O(M^2)", "greedy_gt": "O(M^2)", "rh_gt": "O(M^2)"}
 
@@ -68,7 +58,6 @@ def make_strategy(name: str, predictor=None, **kw):
 __all__ = [
     "CLASSES",
     "DEFAULT_STRATEGIES",
-    "LABELS",
     "MEMORY_CLASS",
     "NEEDS_MODEL",
     "STRATEGIES",

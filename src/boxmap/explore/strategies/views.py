@@ -58,9 +58,10 @@ class DecisionViews:
 
 
 def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_render: np.ndarray | None,
-                 check_view: str = "merged", refine_view: str = "scan") -> UpdateViews:
+                 check_view: str, refine_view: str) -> UpdateViews:
     """The maps of the update in ``mode`` from the accumulated ``grid`` (this scan included), the scan's
-    world-frame ``local`` map and ``prev_render`` (the rendering of Ĝ_{t-1}; needed unless ``grid``)."""
+    world-frame ``local`` map and ``prev_render`` (the rendering of Ĝ_{t-1}; needed unless ``grid``);
+    ``check_view`` and ``refine_view`` are the strategy's settings (no defaults here: one place owns them)."""
     if mode == "grid":
         return UpdateViews(grid, grid)
     both = merged(prev_render, local) if "merged" in (check_view, refine_view) else None
@@ -68,7 +69,7 @@ def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_ren
 
 
 def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, topo,
-                   local_frontiers: bool = True, graph_frontiers: bool = False) -> DecisionViews:
+                   local_frontiers: bool, graph_frontiers: bool) -> DecisionViews:
     """The maps of the decision in ``mode`` (``topo``: Ĝ_t, after the update; ``grid``: the accumulated map,
     read in ``grid`` mode only). ``graph_frontiers``: in ``paper``/``compact`` the open, tour and finishing
     frontiers are those of M̂_topo ⊕ M_laser (the scan's free space the graph does not explain)."""
