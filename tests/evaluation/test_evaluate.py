@@ -6,20 +6,18 @@ import subprocess
 import sys
 
 import pytest
-from hydra import compose, initialize_config_dir
 
 import boxmap.explore.batch as batch
-from boxmap.configs import CONF_DIR
+from boxmap.configs import compose
 from boxmap.errors import BoxMapError
 from boxmap.evaluation.run import evaluate
 from boxmap.world.plans import load_plans
 
 
 def cfg(out, *extra):
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return compose("evaluate", overrides=[
-            "eval.n_plans=1", "eval.n_starts=1", "eval.strategies=[greedy,frontier]", "eval.predictor=oracle",
-            "eval.progress=false", f"out={out}", *extra])
+    return compose("evaluate", [
+        "eval.n_plans=1", "eval.n_starts=1", "eval.strategies=[greedy,frontier]", "eval.predictor=oracle",
+        "eval.progress=false", f"out={out}", *extra])
 
 
 def test_writes_every_output_and_a_rerun_skips_finished_episodes(tmp_path, monkeypatch):

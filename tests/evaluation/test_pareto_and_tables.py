@@ -4,9 +4,7 @@
 import csv
 import json
 
-from hydra import compose, initialize_config_dir
-
-from boxmap.configs import CONF_DIR
+from boxmap.configs import compose
 from boxmap.evaluation.pareto import draw_pareto, sweep_runs
 from boxmap.evaluation.run import evaluate
 from boxmap.explore.summary import row_label, summarize, table_markdown
@@ -15,10 +13,9 @@ POINT = {"knob", "value", "steps", "room_recall", "room_precision", "ssim", "ham
 
 
 def cfg(out, *extra):
-    with initialize_config_dir(CONF_DIR, version_base="1.3"):
-        return compose("evaluate", overrides=[
-            "eval.n_plans=1", "eval.n_starts=1", "eval.predictor=oracle", "eval.progress=false",
-            "eval.figures=false", "eval.explore.max_updates=4", f"out={out}", *extra])
+    return compose("evaluate", [
+        "eval.n_plans=1", "eval.n_starts=1", "eval.predictor=oracle", "eval.progress=false",
+        "eval.figures=false", "eval.explore.max_updates=4", f"out={out}", *extra])
 
 
 def test_rows_carry_room_scores_coverage_free_coverage_and_mode(tmp_path):
