@@ -11,6 +11,7 @@ from pathlib import Path
 import torch
 
 from boxmap import cli
+from boxmap.evaluation.held_out import INPUTS
 from boxmap.evaluation.prediction_figure import crop_predictions, prediction_figure
 from boxmap.evaluation.score import score
 from boxmap.model.weights import default_weights_path, export_weights, load_net, weights_path_of
@@ -36,6 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
     c.add_argument("--plans", type=int, default=16, help="generated plans of the split")
     c.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
+    c.add_argument(
+        "--inputs", default="pretrain", choices=INPUTS,
+        help="channel 0 of the crops: the accumulated measurements (pre-training) or the model's own "
+        "graph rolled out along the episode (what it meets when exploring; fine-tuning's inputs)",
+    )
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     s = sub.add_parser(
@@ -51,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _score(args) -> None:
     torch.set_num_threads(1)
-    res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress)
+    res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress,
+                inputs=args.inputs)
     text = json.dumps(res, indent=1)
     if args.out:
         Path(args.out).write_text(text + "\n")

@@ -79,3 +79,24 @@ def test_score_counts_raw_and_refined_on_the_same_labels(tmp_path, capsys):
     assert '"room_refined"' in (tmp_path / "s.json").read_text()
     with pytest.raises(BoxMapError, match="split"):
         score(None, split="nope")
+
+
+def test_exploration_inputs_carry_the_models_graph_not_the_measurements():
+    from boxmap.evaluation.held_out import held_out_crops
+
+    pre = list(held_out_crops(n_plans=1, n_crops=4))
+    exp = list(held_out_crops(n_plans=1, n_crops=4, inputs="exploration"))
+    # the same episodes: the same scans (channel 1) and labels; channel 0 is the model's rendered graph
+    for a, b in zip(pre, exp, strict=True):
+        np.testing.assert_array_equal(a["input"][1], b["input"][1])
+        np.testing.assert_array_equal(a["room_boxes"], b["room_boxes"])
+    assert any(not np.array_equal(a["input"][0], b["input"][0]) for a, b in zip(pre, exp, strict=True))
+    with pytest.raises(ValueError, match="inputs"):
+        held_out_crops(inputs="nope")
+
+
+def test_score_reports_the_input_kind(capsys):
+    from boxmap.predict import main
+
+    assert main(["score", "--plans", "1", "--crops", "3", "--no-progress", "--inputs", "exploration"]) == 0
+    assert '"inputs": "exploration"' in capsys.readouterr().out

@@ -5,25 +5,39 @@ from __future__ import annotations
 from omegaconf import OmegaConf
 
 from boxmap.configs import compose
+from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.stream import ExplorationCrops
 from boxmap.world.plans import PlanSource, split_start
 
 STREAM_SEEDS = {"train": 0, "val": 1, "test": 2}
 """Stream seed of each split's crops (the training run's validation set uses 1)."""
 
+INPUTS = ("pretrain", "exploration")
+"""Which channel 0 the crops carry: the accumulated measurements (``pretrain``, the pre-training inputs) or
+the rendering of the scored model's own previous graph along the episode (``exploration``, the inputs it
+meets when it explores and that fine-tuning trains on: :mod:`boxmap.data.selfpred`)."""
+
 
 def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, seed: int | None = None,
-                   n_rooms=None, labels: dict | None = None) -> ExplorationCrops:
+                   n_rooms=None, labels: dict | None = None, inputs: str = "pretrain",
+                   weights=None) -> ExplorationCrops:
     """Frontier-episode crops of the split's first ``n_plans`` generated plans, with the room counts, the
-    episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given."""
+    episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given; with
+    ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode."""
+    if inputs not in INPUTS:
+        raise ValueError(f"inputs must be one of {INPUTS}, not {inputs!r}")
     data = OmegaConf.to_container(compose("config").data, resolve=True)
     start = split_start(split)
     seed = STREAM_SEEDS[split] if seed is None else int(seed)
     n_rooms = tuple(data["n_rooms"] if n_rooms is None else n_rooms)
-    return ExplorationCrops(
+    kind, extra = ExplorationCrops, {}
+    if inputs == "exploration":
+        kind, extra = SelfPredictionCrops, {"fallback_weights": None if weights is None else str(weights)}
+    return kind(
         PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms),
         length=n_crops,
         seed=seed,
         explore=data["explore"],
         labels=data["labels"] if labels is None else labels,
+        **extra,
     )

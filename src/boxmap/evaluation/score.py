@@ -25,6 +25,7 @@ def score(
     labels: dict | None = None,
     threshold: float = 0.5,
     progress: bool = True,
+    inputs: str = "pretrain",
 ) -> dict:
     """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
     :func:`boxmap.mapping.refine.refine_prediction` on the measured map.
@@ -32,9 +33,11 @@ def score(
     The crops are the validation set of training (frontier episodes on the split's first ``n_plans``
     generated plans, stream seed 1 for ``val`` and 2 for ``test``; ``n_rooms`` (None: the config's), the
     episodes' ``explore`` settings and the ``labels`` (None: the config's) of ``conf/data/stream.yaml``),
-    so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run.
+    so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run. With
+    ``inputs="exploration"`` channel 0 of every crop is the model's own graph rolled out along the episode
+    (:data:`boxmap.evaluation.held_out.INPUTS`).
     """
-    ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels)
+    ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path)
     predictor = Predictor.load(path, threshold=threshold)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0
@@ -47,7 +50,8 @@ def score(
             for kind in ("room", "door"):
                 counts[kind + tag] = [a + b for a, b in zip(counts[kind + tag], c[kind], strict=True)]
         n += 1
-    out: dict = {"weights": str(weights_path_of(path)), "split": split, "plans": n_plans, "crops": n}
+    out: dict = {"weights": str(weights_path_of(path)), "split": split, "inputs": inputs, "plans": n_plans,
+                 "crops": n}
     for k, (tp, n_pred, n_gt) in counts.items():
         f = f1_scores(tp, n_pred, n_gt)
         out[k] = {"f1": round(f["f1"], 4), "precision": round(f["precision"], 4),
