@@ -90,6 +90,10 @@ class TopoStrategy:
     """Keywords of :func:`boxmap.mapping.refine.refine_prediction` (``conf/refine/``)."""
     exact_visited: bool = True
     """Rooms measured whole (exact) count as visited without a measurement inside them."""
+    exact_scan_share: float | None = 0.5
+    """``paper``/``compact``: a room becomes exact (measured whole) only when this share of its box is free
+    in the scan itself: refined on the rendered graph, every room of the graph looks closed, and the graph
+    would confirm its own hypotheses (None: as the refinement says)."""
     junction_goals: bool = True
     """A room with two or more boxes left is measured where they cross when that is reachable: one
     measurement inside both."""
@@ -215,8 +219,10 @@ class TopoStrategy:
         refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
         grid = state.map.grid if self.mode == "grid" else None
         up = update_views(self.mode, grid, state.last_local, prev_render, self.check_view, self.refine_view)
+        scan_says = self.mode != "grid" and self.exact_scan_share is not None
         pred = graph_step(self.topo, self._pred, inputs, pose, up.refine, refine, self.refine_kwargs,
-                          check_map=up.check)
+                          check_map=up.check, exact_evidence=state.last_local if scan_says else None,
+                          exact_share=self.exact_scan_share or 0.0)
         if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode
             self._prev_grid = state.map.grid.copy()
         self._grid = grid
