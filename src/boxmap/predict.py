@@ -1,4 +1,5 @@
-"""``python -m boxmap.predict {export,info,score,show}``: export, inspect, score or picture BoxMap weights."""
+"""``python -m boxmap.predict {export,info,score,calibration,show}``: export, inspect, score, calibrate or
+picture BoxMap weights."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from pathlib import Path
 import torch
 
 from boxmap import cli
+from boxmap.evaluation.calibration import calibration, reliability_figure
 from boxmap.evaluation.held_out import INPUTS
 from boxmap.evaluation.prediction_figure import crop_predictions, prediction_figure
 from boxmap.evaluation.score import score
@@ -44,6 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    k = sub.add_parser(
+        "calibration", help="reliability diagram of the room existence probability on held-out crops (PNG "
+        "and JSON)", formatter_class=fmt,
+    )
+    k.add_argument("path", nargs="?", help=WEIGHTS_HELP)
+    k.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
+    k.add_argument("--plans", type=int, default=16, help="generated plans of the split")
+    k.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
+    k.add_argument("--inputs", nargs="+", default=list(INPUTS), choices=INPUTS,
+                   help="input kinds, a panel each")
+    k.add_argument("--out", required=True, help="output PNG (the numbers beside it, .json)")
+    k.add_argument("--no-progress", action="store_true", help="no progress bar")
     s = sub.add_parser(
         "show", help="figure of held-out crops: input, ground-truth and predicted TSDF, boxes (PNG)",
         formatter_class=fmt,
@@ -63,6 +77,18 @@ def _score(args) -> None:
     if args.out:
         Path(args.out).write_text(text + "\n")
     print(text)
+
+
+def _calibration(args) -> None:
+    torch.set_num_threads(1)
+    res = [calibration(args.path, args.split, args.plans, args.crops, kind, progress=not args.no_progress)
+           for kind in args.inputs]
+    out = reliability_figure(res, args.out)
+    Path(args.out).with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
+    for r in res:
+        print(json.dumps({"inputs": r["inputs"], "ece": round(r["ece"], 4), "queries": r["queries"],
+                          "true_positives": r["true_positives"]}))
+    print(f"wrote {out} and {Path(args.out).with_suffix('.json')}")
 
 
 def _show(args) -> None:
@@ -86,7 +112,7 @@ def _info(args) -> None:
     print(json.dumps(info))
 
 
-COMMANDS = {"score": _score, "show": _show, "export": _export, "info": _info}
+COMMANDS = {"calibration": _calibration, "score": _score, "show": _show, "export": _export, "info": _info}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
