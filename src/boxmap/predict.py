@@ -65,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("path", nargs="?", help=WEIGHTS_HELP)
     s.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
     s.add_argument("--crops", type=int, default=4, help="crops (rows of the figure)")
+    s.add_argument("--inputs", default="pretrain", choices=INPUTS, help="channel 0 of the crops (see score)")
     s.add_argument("--out", required=True, help="output PNG")
     return p
 
@@ -93,9 +94,10 @@ def _calibration(args) -> None:
 
 def _show(args) -> None:
     torch.set_num_threads(1)
-    rows, gamma = crop_predictions(args.path, args.split, args.crops)
-    title = f"{weights_path_of(args.path).name} on {args.split} crops (frontier-episode measurements)"
-    print(f"wrote {prediction_figure(rows, gamma, args.out, title)}")
+    rows, gamma = crop_predictions(args.path, args.split, args.crops, inputs=args.inputs)
+    title = (f"{weights_path_of(args.path).name} on {args.split} crops (frontier-episode measurements; "
+             f"{args.inputs} inputs)")
+    print(f"wrote {prediction_figure(rows, gamma, args.out, title, args.inputs)}")
 
 
 def _export(args) -> None:

@@ -24,17 +24,18 @@ COLUMNS = (
     "predicted TSDF (rooms, doors)",
     "boxes over the input",
 )
+CHANNEL0 = {"pretrain": COLUMNS[0], "exploration": "channel 0: the model's graph before this scan"}
 ROOM_COLOURS = ("tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:cyan", "tab:olive", "tab:brown",
                 "tab:pink", "tab:gray", "gold")
 
 
 def crop_predictions(path=None, split: str = "val", n_crops: int = 4, n_plans: int = 16,
-                     threshold: float = 0.5) -> tuple[list[dict], float]:
+                     threshold: float = 0.5, inputs: str = "pretrain") -> tuple[list[dict], float]:
     """The first ``n_crops`` held-out crops with the network's outputs: per crop its ``input``, ``tsdf``,
     ground-truth ``room_boxes``, predicted ``pred_tsdf``, ``pred_rooms`` and ``pred_doors``; and γ."""
     predictor = Predictor.load(path, threshold=threshold)
     rows = []
-    for k, s in enumerate(held_out_crops(split, n_plans, max(n_crops, 1))):
+    for k, s in enumerate(held_out_crops(split, n_plans, max(n_crops, 1), inputs=inputs, weights=path)):
         if k >= n_crops:
             break
         with torch.inference_mode():
@@ -52,14 +53,14 @@ def crop_predictions(path=None, split: str = "val", n_crops: int = 4, n_plans: i
     return rows, predictor.gamma_px
 
 
-def _boxes(ax, boxes, size: int, colour, width: float, style: str = "-") -> None:
-    for k, (x0, y0, x1, y1) in enumerate(np.asarray(boxes).reshape(-1, 4) * size):
+def _boxes(ax, boxes, side_m: float, colour, width: float, style: str = "-") -> None:
+    for k, (x0, y0, x1, y1) in enumerate(np.asarray(boxes).reshape(-1, 4) * side_m):
         c = colour if colour is not None else ROOM_COLOURS[k % len(ROOM_COLOURS)]
-        ax.add_patch(Rectangle((x0 - 0.5, y0 - 0.5), x1 - x0, y1 - y0, fill=False, ec=c, lw=width, ls=style))
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec=c, lw=width, ls=style))
 
 
 def _row(axes, row: dict, signed) -> list:
-    size = row["input"].shape[-1]
+    size = row["input"].shape[-1] * DEFAULT_RESOLUTION
     images = [signed(axes[0], row["input"][0]), signed(axes[1], row["input"][1]),
               signed(axes[2], row["tsdf"]), signed(axes[3], row["pred_tsdf"])]
     signed(axes[4], np.clip(0.5 * row["input"][0] + row["input"][1], -1, 1) * 0.6)
@@ -69,23 +70,27 @@ def _row(axes, row: dict, signed) -> list:
     return images
 
 
-def prediction_figure(rows: list[dict], gamma_px: float, out: str | Path, title: str = "") -> Path:
-    """Write the figure: one row per crop, the :data:`COLUMNS` as columns."""
+def prediction_figure(rows: list[dict], gamma_px: float, out: str | Path, title: str = "",
+                      inputs: str = "pretrain") -> Path:
+    """Write the figure: one row per crop, the :data:`COLUMNS` as columns (channel 0 named by ``inputs``)."""
     plt = pyplot()
     size = (3.0 * len(COLUMNS) + 1.5, 2.9 * len(rows) + 1.2)
     fig, axes = plt.subplots(len(rows), len(COLUMNS), figsize=size, squeeze=False, layout="constrained")
 
+    side = rows[0]["input"].shape[-1] * DEFAULT_RESOLUTION if rows else 1.0
+
     def signed(ax, x):
-        return ax.imshow(x, cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest")
+        return ax.imshow(x, cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest", extent=(0, side, side, 0))
 
     for r, row in enumerate(rows):
         images = _row(axes[r], row, signed)
-        axes[r][0].set_ylabel(f"plan {row['plan_id']}, crop {r}\npixels ({DEFAULT_RESOLUTION} m each)")
-    for c, name in enumerate(COLUMNS):
+        axes[r][0].set_ylabel(f"plan {row['plan_id']}, crop {r}\ny (m, robot at the centre)")
+    for c, name in enumerate((CHANNEL0[inputs], *COLUMNS[1:])):
         axes[0][c].set_title(name, fontsize=10)
+        axes[-1][c].set_xlabel("x (m)", fontsize=8)
     for ax in axes.flat:
-        ax.set_xticks([0, 64, 127])
-        ax.set_yticks([0, 64, 127])
+        ax.set_xticks([0, side / 2, side])
+        ax.set_yticks([0, side / 2, side])
         ax.tick_params(labelsize=7)
     fig.colorbar(images[0], ax=axes[:, 1], shrink=0.5, label="input: free +1, wall -1, unknown 0")
     fig.colorbar(images[2], ax=axes[:, 3], shrink=0.5, label=f"TSDF / gamma (gamma = {gamma_px:g} px)")
