@@ -1,4 +1,4 @@
-"""``python -m boxmap.world``: generate, render and convert floorplans."""
+"""``python -m boxmap.world``: generate, render and convert floorplans and occupancy maps."""
 
 from __future__ import annotations
 
@@ -8,14 +8,18 @@ import sys
 from collections.abc import Sequence
 
 from boxmap import cli
-from boxmap.world.formats import read_plan, write_plan
+from boxmap.errors import FormatError
+from boxmap.world.formats import is_map_file, map_world, read_any_map, read_plan, write_map, write_plan
+from boxmap.world.formats.map_world import plan_map
+from boxmap.world.formats.occupancy import YAML_SUFFIXES
 from boxmap.world.generate import generate
 from boxmap.world.render import render_plan
+from boxmap.world.render_map import render_map
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with one subcommand per action, each dispatching to its ``_cmd_*`` function."""
-    p = cli.parser("python -m boxmap.world", "Generate, render and convert floorplans.")
+    p = cli.parser("python -m boxmap.world", "Generate, render and convert floorplans and occupancy maps.")
     sub = p.add_subparsers(dest="cmd", required=True)
 
     g = sub.add_parser(
@@ -34,25 +38,37 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser(
         "render",
-        help="render any supported plan file to PNG",
+        help="render any supported plan or map file to PNG",
         description="Render a plan (native JSON, HouseExpo JSON, House-GAN++ JSON, RPLAN PNG, R2V txt; "
-        "detected by extension and content) to PNG.",
+        "detected by extension and content) or an occupancy map (ROS YAML, PGM, ipa "
+        "NAME_gt_segmentation.png, a bare PNG with --map-resolution) to PNG. A map is drawn with its "
+        "labelled rooms and the room boxes and doors of the simulator's world made from it.",
         formatter_class=p.formatter_class,
     )
-    r.add_argument("plan", help="plan file")
+    r.add_argument("plan", help="plan or map file")
     r.add_argument("--out", required=True, help="output PNG path")
-    r.add_argument("--resolution", type=float, default=0.14, help="metres per pixel of the picture")
+    r.add_argument("--resolution", type=float, default=0.14,
+                   help="metres per pixel of the picture (plans) or of the simulator's world (maps)")
+    r.add_argument("--map-resolution", type=float, default=None,
+                   help="metres per pixel of a bare map image (.pgm/.png without YAML); ipa default 0.05")
     r.set_defaults(run=_cmd_render)
 
     c = sub.add_parser(
         "convert",
-        help="convert any supported plan file to native or HouseExpo JSON",
-        description="Convert a plan file of any supported format to our JSON (or HouseExpo JSON).",
+        help="convert a plan to native or HouseExpo JSON, or a plan or map to a ROS map YAML",
+        description="Convert a plan file of any supported format to our JSON (or HouseExpo JSON); or, with "
+        "an output ending in .yaml, a map (ROS YAML, PGM, bare PNG, ipa NAME_gt_segmentation.png: doorway "
+        "lines opened, rooms = its white regions) or a plan (rasterised) to a ROS map: YAML + trinary PGM + "
+        "16-bit room-label PNG (STEM_rooms.png, 0 = no room).",
         formatter_class=p.formatter_class,
     )
-    c.add_argument("src", help="input plan file")
-    c.add_argument("dst", help="output JSON path")
-    c.add_argument("--format", choices=["native", "houseexpo"], default="native", help="output format")
+    c.add_argument("src", help="input plan or map file")
+    c.add_argument("dst", nargs="?", help="output path (.json, or .yaml for a map); or give --out")
+    c.add_argument("--out", help="output path (the same as dst)")
+    c.add_argument("--format", choices=["native", "houseexpo"], default="native", help="JSON output format")
+    c.add_argument("--resolution", type=float, default=None,
+                   help="metres per pixel of a source map image (ipa default 0.05), or of the map a plan is "
+                   "rasterised to (default 0.05)")
     c.set_defaults(run=_cmd_convert)
 
     i = sub.add_parser(
@@ -72,15 +88,34 @@ def _cmd_generate(args: argparse.Namespace) -> None:
 
 
 def _cmd_render(args: argparse.Namespace) -> None:
+    if is_map_file(args.plan, args.map_resolution):
+        m = read_any_map(args.plan, args.map_resolution)
+        world = map_world(m, args.resolution)
+        render_map(m, args.out, args.resolution, world)
+        print(f"wrote {args.out}: {len(world.meta['room_labels'])} rooms, {len(world.door_boxes)} doors")
+        return
     plan = read_plan(args.plan)
     render_plan(plan, args.out, resolution=args.resolution)
     print(f"wrote {args.out}")
 
 
 def _cmd_convert(args: argparse.Namespace) -> None:
+    out = args.out or args.dst
+    if not out:
+        raise FormatError(args.src, "no output given (dst or --out)")
+    if str(out).lower().endswith(YAML_SUFFIXES):
+        if is_map_file(args.src, args.resolution):
+            m = read_any_map(args.src, args.resolution)
+        else:
+            m = plan_map(read_plan(args.src), args.resolution or 0.05)
+        path = write_map(m, out)
+        print(f"wrote {path}: {m.shape[1]}x{m.shape[0]} px at {m.resolution:g} m/px, {m.n_rooms} rooms")
+        return
+    if is_map_file(args.src, args.resolution):
+        raise FormatError(args.src, f"an occupancy map converts to a .yaml map, not to {out}")
     plan = read_plan(args.src)
-    write_plan(plan, args.dst, format=args.format)
-    print(f"wrote {args.dst}: {len(plan.rooms)} rooms, {len(plan.doors)} doors")
+    write_plan(plan, out, format=args.format)
+    print(f"wrote {out}: {len(plan.rooms)} rooms, {len(plan.doors)} doors")
 
 
 def _cmd_info(args: argparse.Namespace) -> None:

@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -38,6 +38,10 @@ class Raster:
         room_box_room: ``int64 [B]`` room index of each row of ``room_boxes``.
         door_boxes: ``float64 [D, 4]`` continuous pixel boxes of the doors.
         door_rooms: ``int64 [D, 2]`` the two rooms of each door.
+        unknown: ``bool [H, W]`` cells an occupancy map does not know (stored OCCUPIED in ``occupancy``:
+            a wall to the laser; metrics may leave them out), or None (floorplans know every cell).
+        meta: provenance of a world built from a map (``name``, ``path``, ``source``, ...); empty for
+            floorplans.
     """
 
     spec: GridSpec
@@ -47,6 +51,8 @@ class Raster:
     room_box_room: np.ndarray
     door_boxes: np.ndarray
     door_rooms: np.ndarray
+    unknown: np.ndarray | None = None
+    meta: dict = field(default_factory=dict, compare=False)
 
     def tsdf(self, gamma: float = GAMMA_PX) -> np.ndarray:
         return tsdf_from_occupancy(self.occupancy, gamma)
