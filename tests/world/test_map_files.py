@@ -3,6 +3,7 @@ line naming the file and the problem)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import cv2
@@ -75,6 +76,9 @@ def test_ipa_convert_and_render_as_the_issue_writes_them(tmp_path, capsys):
     assert _run(["convert", gt, "--resolution", "0.05", "--out", out], capsys)[0] == 0
     assert _run(["render", out, "--out", tmp_path / "office_a.png"], capsys)[0] == 0
     assert cv2.imread(str(tmp_path / "office_a.png")) is not None
+    assert cli.run(main, ["info", str(out)]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert len(info["rooms"]) == read_map(out).n_rooms and len(info["doors"]) >= len(info["rooms"]) - 1
 
 
 # ------------------------------------------------------------------------------------------------------

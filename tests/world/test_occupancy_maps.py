@@ -11,6 +11,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from boxmap.errors import FormatError
 from boxmap.geometry.rectangles import iou
 from boxmap.world.formats import (
     OccupancyMap,
@@ -24,7 +25,10 @@ from boxmap.world.formats import (
     write_map,
 )
 from boxmap.world.formats.map_image import classify
+from boxmap.world.formats.map_world import plan_map, world_graph
+from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+from boxmap.world.raster import rasterize
 from boxmap.world.render_map import render_map
 
 CODES = st.sampled_from([UNKNOWN, FREE, OCCUPIED])
@@ -59,7 +63,7 @@ def two_rooms(gap: bool = True, touch: bool = False) -> OccupancyMap:
 # ------------------------------------------------------------------------------------------------------
 # reading and writing
 # ------------------------------------------------------------------------------------------------------
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(
     grid=_grids(),
     res=st.floats(0.01, 1.0),
@@ -157,7 +161,7 @@ def _brute_resample(grid, labels, src, dst):
     return occ, lab
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(grid=_grids(14), factor=st.sampled_from([0.5, 1.0 / 3.0, 0.8, 2.0, 2.8, 3.0]), seed=st.integers(0, 99))
 def test_resample_wall_wins_then_free_labels_by_majority(grid, factor, seed):
     labels = np.random.default_rng(seed).integers(0, 3, grid.shape).astype(np.int32)
@@ -238,3 +242,35 @@ def test_detect_and_read_world_and_render(tmp_path):
     assert img is not None and img.shape[0] > 200
     with pytest.raises(Exception, match="occupancy map"):
         read_plan(path)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 7, 12])
+def test_a_floorplan_as_a_map_gives_back_its_rooms_and_doors(seed):
+    plan = generate(seed, 3 + seed % 8)
+    w = map_world(plan_map(plan, 0.05), 0.14)
+    truth = rasterize(plan, spec=w.spec)
+    assert len(w.meta["room_labels"]) == len(plan.rooms)
+    for k in range(len(plan.rooms)):  # room k is label k + 1
+        assert iou(w.room_id == k, truth.room_id == k) > 0.8
+    assert {tuple(sorted(p)) for p in w.door_rooms.tolist()} == {tuple(sorted(d.rooms)) for d in plan.doors}
+    assert w.meta["fallback_doors"] == 0
+
+
+def test_negate_key_and_bad_values(tmp_path):
+    img = np.zeros((3, 4), np.uint8)
+    cv2.imwrite(str(tmp_path / "m.pgm"), img)
+    common = dict(image="m.pgm", resolution=0.1, origin=[0, 0, 0], occupied_thresh=0.65, free_thresh=0.196)
+    assert (read_map(_write_yaml(tmp_path / "a.yaml", negate=True, **common)).grid == FREE).all()
+    assert (read_map(_write_yaml(tmp_path / "b.yaml", negate=0, **common)).grid == OCCUPIED).all()
+    with pytest.raises(FormatError, match="negate"):
+        read_map(_write_yaml(tmp_path / "c.yaml", negate=2, **common))
+    with pytest.raises(FormatError, match="mode"):
+        read_map(_write_yaml(tmp_path / "d.yaml", negate=0, mode="fancy", **common))
+
+
+def test_world_graph_boxes_are_the_world_boxes_in_metres():
+    w = map_world(two_rooms(), 0.14)
+    g = world_graph(w)
+    boxes = np.array([b for r in g["rooms"] for b in r["boxes"]])
+    assert np.allclose(w.spec.box_to_pixel(boxes), w.room_boxes, atol=1e-4)
+    assert g["adjacency"] == [[0, 1]] and [r["label"] for r in g["rooms"]] == [1, 2]

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from boxmap import cli
 from boxmap.errors import FormatError
 from boxmap.world.formats import is_map_file, map_world, read_any_map, read_plan, write_map, write_plan
-from boxmap.world.formats.map_world import plan_map
+from boxmap.world.formats.map_world import plan_map, world_graph
 from boxmap.world.formats.occupancy import YAML_SUFFIXES
 from boxmap.world.generate import generate
 from boxmap.world.render import render_plan
@@ -74,7 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser(
         "info", help="print a plan's rooms and doors as JSON", formatter_class=p.formatter_class
     )
-    i.add_argument("plan", help="plan file")
+    i.add_argument("plan", help="plan or map file")
+    i.add_argument("--resolution", type=float, default=0.14, help="metres per pixel of a map's world")
+    i.add_argument("--map-resolution", type=float, default=None, help="metres per pixel of a bare map image")
     i.set_defaults(run=_cmd_info)
     return p
 
@@ -119,6 +121,13 @@ def _cmd_convert(args: argparse.Namespace) -> None:
 
 
 def _cmd_info(args: argparse.Namespace) -> None:
+    if is_map_file(args.plan, args.map_resolution):
+        m = read_any_map(args.plan, args.map_resolution)
+        info = {"name": m.name, "shape": list(m.shape), "resolution": m.resolution, "origin": list(m.origin),
+                "ros_origin": list(m.ros_origin()), **world_graph(map_world(m, args.resolution))}
+        json.dump(info, sys.stdout, indent=1, default=str)
+        print()
+        return
     plan = read_plan(args.plan)
     info = {
         "name": plan.name,

@@ -78,6 +78,13 @@ class GridSpec:
         out = np.concatenate([self.world_to_pixel(b[:, :2]), self.world_to_pixel(b[:, 2:])], axis=1)
         return out.reshape(np.shape(box))
 
+    def box_to_world(self, box) -> np.ndarray:
+        """Continuous pixel box ``(u0, v0, u1, v1)`` -> world box ``(x0, y0, x1, y1)``; the inverse of
+        :meth:`box_to_pixel`."""
+        b = np.asarray(box, dtype=np.float64).reshape(-1, 4)
+        out = np.concatenate([self.pixel_to_world(b[:, :2]), self.pixel_to_world(b[:, 2:])], axis=1)
+        return out.reshape(np.shape(box))
+
     def contains_cell(self, rc) -> bool:
         r, c = int(rc[0]), int(rc[1])
         return 0 <= r < self.shape[0] and 0 <= c < self.shape[1]

@@ -68,8 +68,7 @@ def draw_map(ax, m: OccupancyMap, world: Raster, labels: bool = True) -> None:
 
 
 def _to_world(spec, box) -> tuple[float, float, float, float]:
-    (a, b), (c, d) = spec.pixel_to_world([box[0], box[1]]), spec.pixel_to_world([box[2], box[3]])
-    return float(a), float(b), float(c), float(d)
+    return tuple(float(v) for v in spec.box_to_world(box))
 
 
 def render_map(m: OccupancyMap, out, resolution: float = DEFAULT_RESOLUTION,

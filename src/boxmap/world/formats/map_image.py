@@ -67,7 +67,7 @@ def classify(
     free_thresh: float = DEFAULT_FREE_THRESH,
 ) -> np.ndarray:
     """``uint8 [H, W]`` occupancy codes of a map image under ROS ``map_server``'s rules (module docstring)."""
-    if mode not in MODES:
+    if not isinstance(mode, str) or mode not in MODES:
         raise FormatError(path, f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     if not (0.0 <= free_thresh <= occupied_thresh <= 1.0):
         raise FormatError(

@@ -177,6 +177,24 @@ def map_doors(lab: np.ndarray, free: np.ndarray, rooms: list[Room], spec: GridSp
     return [spec.box_to_pixel(b.as_tuple()) for b, _ in placed], [p for _, p in placed], info
 
 
+def world_graph(raster: Raster) -> dict:
+    """The rooms and doors of a world in metres of the BoxMap frame (JSON-ready): ``rooms`` (``id``,
+    ``label`` of the map when known, ``boxes`` ``[x0, y0, x1, y1]``), ``doors`` (``box``, ``rooms``) and
+    ``adjacency`` (the room pairs a door joins)."""
+    spec = raster.spec
+    labels = raster.meta.get("room_labels", [])
+    rooms = []
+    for k in np.unique(raster.room_box_room).tolist():
+        own = raster.room_boxes[raster.room_box_room == k]
+        boxes = [np.round(spec.box_to_world(b), 6).tolist() for b in own]
+        rooms.append({"id": k, "label": labels[k] if k < len(labels) else None, "boxes": boxes})
+    doors = [{"box": np.round(spec.box_to_world(b), 6).tolist(), "rooms": [int(a) for a in p]}
+             for b, p in zip(raster.door_boxes, raster.door_rooms, strict=True)]
+    adjacency = sorted({tuple(sorted(int(a) for a in p)) for p in raster.door_rooms})
+    return {"frame": "boxmap (x, y) = ROS map (x, -y), metres", "rooms": rooms, "doors": doors,
+            "adjacency": [list(p) for p in adjacency]}
+
+
 def reachable_free(raster: Raster, start_rc) -> np.ndarray:
     """``bool [H, W]``: the free cells 4-connected to ``start_rc`` through free cells (what a robot starting
     there can reach and see; free space elsewhere is not counted). Empty when the start is not free."""

@@ -164,13 +164,16 @@ def _read_yaml(path: Path, resolution: float | None) -> OccupancyMap:
     ):
         raise FormatError(path, f"origin must be [x, y, yaw] in finite numbers, got {origin!r}")
     mode = data.get("mode", "trinary")
+    negate = data.get("negate", 0)
+    if negate not in (0, 1):  # also True / False
+        raise FormatError(path, f"negate must be 0 or 1, got {negate!r}")
     img_path = path.parent / image
     img = map_image.load_image(img_path)
     grid = map_image.classify(
         path,
         img,
         mode=mode,
-        negate=bool(_number(path, data, "negate", 0)),
+        negate=bool(negate),
         occupied_thresh=_number(path, data, "occupied_thresh", map_image.DEFAULT_OCCUPIED_THRESH),
         free_thresh=_number(path, data, "free_thresh", map_image.DEFAULT_FREE_THRESH),
     )
