@@ -17,7 +17,7 @@ from boxmap import cli
 from boxmap.world.__main__ import main
 from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map
 from boxmap.world.formats.ipa import MIN_ROOM_AREA, doorway_mask
-from boxmap.world.grid import FREE
+from boxmap.world.grid import FREE, OCCUPIED
 
 IPA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "ipa"
 IPA_MAPS = ["office_a", "lab_ipa", "lab_a_scan", "Freiburg52_scan"]
@@ -46,6 +46,16 @@ def test_ipa_labels_are_the_white_regions(name):
     assert not labels[~white].any()
     for k in range(1, big + 1):  # each label is exactly one white component
         assert len(np.unique(comp[labels == k])) == 1
+
+
+@needs_ipa
+@pytest.mark.parametrize("name", IPA_MAPS)
+def test_a_bare_ipa_map_reads_white_as_free(name):
+    img = cv2.imread(str(IPA / f"{name}.png"), cv2.IMREAD_GRAYSCALE)
+    m = read_map(IPA / f"{name}.png", resolution=0.05)
+    free = m.grid == FREE
+    assert np.array_equal(free, img >= 254)  # the light-grey walls of some maps (211, 221) are not free
+    assert (m.grid[img < 89] == OCCUPIED).all()
 
 
 @needs_ipa

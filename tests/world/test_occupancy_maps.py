@@ -123,6 +123,15 @@ def test_scale_alpha_and_raw_modes():
     assert got.tolist() == [[FREE, FREE, UNKNOWN], [OCCUPIED, OCCUPIED, UNKNOWN]]
 
 
+def test_a_bare_pgm_as_map_saver_writes_it(tmp_path):
+    img = np.array([[254, 205, 0], [255, 253, 90]], np.uint8)
+    cv2.imwrite(str(tmp_path / "s.pgm"), img)
+    m = read_map(tmp_path / "s.pgm", resolution=0.05)
+    assert m.grid.tolist() == [[FREE, UNKNOWN, OCCUPIED], [FREE, UNKNOWN, UNKNOWN]]
+    loose = read_map(tmp_path / "s.pgm", resolution=0.05, free_thresh=0.196)
+    assert loose.grid[1, 1] == FREE
+
+
 def test_colour_image_is_the_mean_of_its_channels(tmp_path):
     bgr = np.zeros((4, 4, 3), np.uint8)
     bgr[:2] = (255, 255, 255)

@@ -25,6 +25,9 @@ DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.196
 """ROS ``map_saver``'s thresholds: the trinary PGM it writes (254 free, 0 occupied, 205 unknown) reads back
 as written."""
+BARE_FREE_THRESH = 0.005
+"""``free_thresh`` of a bare image (no YAML): only 254 and 255 of 255 are free, what ROS ``map_saver`` writes
+for free and the white of the ipa maps, whose light-grey walls (211, 221) ROS's 0.196 would call free."""
 PGM_FREE, PGM_OCCUPIED, PGM_UNKNOWN = 254, 0, 205
 """Grey values of the trinary PGM :func:`write_pgm` writes (as ROS ``map_saver`` does)."""
 

@@ -5,7 +5,8 @@ frame has y growing with the row (docs/design.md, "Frame"), ROS's map frame has 
 **BoxMap world (x, y) = ROS map frame (x, -y)**. :attr:`OccupancyMap.origin` is the BoxMap-frame position of
 pixel (0, 0)'s corner (the image's top-left corner): for a YAML whose ``origin`` is ``[ox, oy, yaw]`` (ROS:
 the lower-left corner of the image), ``origin = (ox, -(oy + H * resolution))`` for an image of H rows;
-:meth:`OccupancyMap.ros_origin` gives the YAML's back. A bare image has ``origin = (0, 0)``. ``yaw`` is
+:meth:`OccupancyMap.ros_origin` gives the YAML's back. A bare image has ``origin = (0, 0)`` and is read with
+ROS's rules but a stricter ``free_thresh`` (:data:`~.map_image.BARE_FREE_THRESH`). ``yaw`` is
 kept for writing back and otherwise ignored (maps are taken as axis-aligned, as ROS tools mostly do).
 
 **YAML keys** (ROS): ``image`` (path relative to the YAML), ``resolution`` (m/px), ``origin`` ``[x, y,
@@ -102,10 +103,19 @@ class OccupancyMap:
     """BoxMap world -> ROS map frame (the same mirror)."""
 
 
-def read_map(path, resolution: float | None = None) -> OccupancyMap:
+def read_map(
+    path,
+    resolution: float | None = None,
+    *,
+    free_thresh: float = map_image.BARE_FREE_THRESH,
+    occupied_thresh: float = map_image.DEFAULT_OCCUPIED_THRESH,
+    negate: bool = False,
+) -> OccupancyMap:
     """Read a ROS map YAML, or a bare PGM/PNG (``resolution`` required then); see the module docstring.
 
-    ``resolution`` overrides a YAML's. Every problem is a :class:`FormatError` naming the file.
+    ``resolution`` overrides a YAML's. ``free_thresh``, ``occupied_thresh`` and ``negate`` apply to a bare
+    image only (a YAML says its own): by default 254-255 of 255 are free, under 89 occupied, the rest
+    unknown (:data:`~.map_image.BARE_FREE_THRESH`). Every problem is a :class:`FormatError` naming the file.
     """
     p = Path(path)
     if resolution is not None:
@@ -115,7 +125,7 @@ def read_map(path, resolution: float | None = None) -> OccupancyMap:
     if resolution is None:
         raise FormatError(path, "a bare map image needs a resolution (metres per pixel, e.g. 0.05)")
     img = map_image.load_image(p)
-    grid = map_image.classify(p, img)
+    grid = map_image.classify(p, img, negate=negate, occupied_thresh=occupied_thresh, free_thresh=free_thresh)
     return OccupancyMap(grid, float(resolution), (0.0, 0.0), None, str(p), p.stem)
 
 
