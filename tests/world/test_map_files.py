@@ -15,8 +15,9 @@ from skimage.measure import label as sk_label
 
 from boxmap import cli
 from boxmap.world.__main__ import main
-from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map
+from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map, write_plan
 from boxmap.world.formats.ipa import MIN_ROOM_AREA, doorway_mask
+from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED
 
 IPA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "ipa"
@@ -151,9 +152,21 @@ def test_bad_maps_exit_2_with_one_line(tmp_path, capsys, case, command):
     assert len(lines) == 1 and str(named) in lines[0] and words in lines[0], err
 
 
-def test_bad_resolution_argument_for_a_bare_image(tmp_path, capsys):
+@pytest.mark.parametrize("source", ["b.pgm", "plan.json"])
+def test_bad_resolution_argument(tmp_path, capsys, source):
     cv2.imwrite(str(tmp_path / "b.pgm"), np.full((6, 8), 254, np.uint8))
+    write_plan(generate(0, 3), tmp_path / "plan.json")
     for value in ("0", "-1", "nan", "inf"):
-        argv = ["convert", tmp_path / "b.pgm", "--resolution", value, "--out", tmp_path / "o.yaml"]
+        argv = ["convert", tmp_path / source, "--resolution", value, "--out", tmp_path / "o.yaml"]
         rc, err = _run(argv, capsys)
-        assert rc == 2 and "resolution" in err and len(err.strip().splitlines()) == 1
+        assert rc == 2 and "resolution" in err and str(tmp_path / source) in err
+        assert len(err.strip().splitlines()) == 1
+
+
+def test_a_plan_converts_to_a_labelled_map(tmp_path, capsys):
+    plan = generate(4, 5)
+    write_plan(plan, tmp_path / "plan.json")
+    assert _run(["convert", tmp_path / "plan.json", tmp_path / "plan.yaml"], capsys)[0] == 0
+    m = read_map(tmp_path / "plan.yaml")
+    assert m.resolution == 0.05 and m.n_rooms == len(plan.rooms)
+    assert _run(["convert", tmp_path / "plan.yaml", tmp_path / "x.json"], capsys)[0] == 2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 
@@ -53,23 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="metres per pixel of a bare map image (.pgm/.png without YAML); ipa default 0.05")
     r.set_defaults(run=_cmd_render)
 
-    c = sub.add_parser(
-        "convert",
-        help="convert a plan to native or HouseExpo JSON, or a plan or map to a ROS map YAML",
-        description="Convert a plan file of any supported format to our JSON (or HouseExpo JSON); or, with "
-        "an output ending in .yaml, a map (ROS YAML, PGM, bare PNG, ipa NAME_gt_segmentation.png: doorway "
-        "lines opened, rooms = its white regions) or a plan (rasterised) to a ROS map: YAML + trinary PGM + "
-        "16-bit room-label PNG (STEM_rooms.png, 0 = no room).",
-        formatter_class=p.formatter_class,
-    )
-    c.add_argument("src", help="input plan or map file")
-    c.add_argument("dst", nargs="?", help="output path (.json, or .yaml for a map); or give --out")
-    c.add_argument("--out", help="output path (the same as dst)")
-    c.add_argument("--format", choices=["native", "houseexpo"], default="native", help="JSON output format")
-    c.add_argument("--resolution", type=float, default=None,
-                   help="metres per pixel of a source map image (ipa default 0.05), or of the map a plan is "
-                   "rasterised to (default 0.05)")
-    c.set_defaults(run=_cmd_convert)
+    _convert_parser(sub, p.formatter_class)
 
     i = sub.add_parser(
         "info", help="print a plan's rooms and doors as JSON", formatter_class=p.formatter_class
@@ -79,6 +64,27 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--map-resolution", type=float, default=None, help="metres per pixel of a bare map image")
     i.set_defaults(run=_cmd_info)
     return p
+
+
+def _convert_parser(sub, formatter_class) -> None:
+    """The ``convert`` subcommand: plans to JSON, plans and maps to ROS map YAML."""
+    c = sub.add_parser(
+        "convert",
+        help="convert a plan to native or HouseExpo JSON, or a plan or map to a ROS map YAML",
+        description="Convert a plan file of any supported format to our JSON (or HouseExpo JSON); or, with "
+        "an output ending in .yaml, a map (ROS YAML, PGM, bare PNG, ipa NAME_gt_segmentation.png: doorway "
+        "lines opened, rooms = its white regions) or a plan (rasterised) to a ROS map: YAML + trinary PGM + "
+        "16-bit room-label PNG (STEM_rooms.png, 0 = no room).",
+        formatter_class=formatter_class,
+    )
+    c.add_argument("src", help="input plan or map file")
+    c.add_argument("dst", nargs="?", help="output path (.json, or .yaml for a map); or give --out")
+    c.add_argument("--out", help="output path (the same as dst)")
+    c.add_argument("--format", choices=["native", "houseexpo"], default="native", help="JSON output format")
+    c.add_argument("--resolution", type=float, default=None,
+                   help="metres per pixel of a source map image (ipa default 0.05), or of the map a plan is "
+                   "rasterised to (default 0.05)")
+    c.set_defaults(run=_cmd_convert)
 
 
 def _cmd_generate(args: argparse.Namespace) -> None:
@@ -105,6 +111,8 @@ def _cmd_convert(args: argparse.Namespace) -> None:
     out = args.out or args.dst
     if not out:
         raise FormatError(args.src, "no output given (dst or --out)")
+    if args.resolution is not None and not (math.isfinite(args.resolution) and args.resolution > 0):
+        raise FormatError(args.src, f"--resolution must be a positive finite m/px, got {args.resolution}")
     if str(out).lower().endswith(YAML_SUFFIXES):
         if is_map_file(args.src, args.resolution):
             m = read_any_map(args.src, args.resolution)
