@@ -27,6 +27,7 @@ import math
 
 import cv2
 import numpy as np
+from scipy.ndimage import find_objects
 
 from boxmap.geometry.rectangles import boxes_iou, decompose_region
 from boxmap.world.floorplan import MAX_WALL, Box, Floorplan, Room
@@ -97,20 +98,24 @@ def _map_rooms(r: OccupancyMap, free: np.ndarray, spec: GridSpec, min_room_area:
         return lab, boxes, box_room, rooms, labels, ious, dropped
     res = spec.resolution
     min_side = max(1, int(round(min_box / res)))
-    for value in np.setdiff1d(np.unique(r.rooms[free]), [0]).tolist():
-        region = free & (r.rooms == value)
+    labels_free = np.where(free, r.rooms, 0)
+    slices = find_objects(labels_free)
+    for value in np.setdiff1d(np.unique(labels_free), [0]).tolist():
+        rs, cs = slices[value - 1]
+        region = labels_free[rs, cs] == value
         pboxes = decompose_region(region, min_side=min_side, **decompose)
         if region.sum() * res**2 < min_room_area or not pboxes:
             dropped.append(int(value))
             continue
+        ious.append(round(boxes_iou(region, pboxes), 6))
+        pboxes = [(r0 + rs.start, c0 + cs.start, r1 + rs.start, c1 + cs.start) for r0, c0, r1, c1 in pboxes]
         k = len(rooms)
-        lab[region] = k
+        lab[rs, cs][region] = k
         boxes += [(c0, r0, c1, r1) for r0, c0, r1, c1 in pboxes]
         box_room += [k] * len(pboxes)
         world = spec.pixel_to_world(np.array(pboxes, dtype=np.float64)[:, [1, 0, 3, 2]].reshape(-1, 2, 2))
         rooms.append(Room(tuple(Box(*lo, *hi) for lo, hi in world)))
         labels.append(int(value))
-        ious.append(round(boxes_iou(region, pboxes), 6))
     return lab, boxes, box_room, rooms, labels, ious, dropped
 
 
@@ -150,6 +155,24 @@ def gap_cells(lab: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return touch | bridging[comp], lab2
 
 
+def _openings(lab: np.ndarray, door_mask: np.ndarray, spec: GridSpec, min_door: float) -> list:
+    """:func:`find_openings` piece by piece: each 8-connected piece of door cells in a crop reaching
+    ``MAX_WALL`` beyond it (the farthest the scan for rooms goes), so the same openings in time linear in the
+    map rather than in map x room pairs; sorted by room pair and centre."""
+    res = spec.resolution
+    pad = int(math.ceil(MAX_WALL / res)) + 2
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(door_mask.astype(np.uint8), connectivity=8)
+    h, w = lab.shape
+    out = []
+    for k in range(1, n):
+        x, y, bw, bh = (int(v) for v in stats[k, :4])
+        r0, c0, r1, c1 = max(y - pad, 0), max(x - pad, 0), min(y + bh + pad, h), min(x + bw + pad, w)
+        origin = tuple(spec.pixel_to_world([c0, r0]).tolist())
+        out += find_openings(lab[r0:r1, c0:c1], comp[r0:r1, c0:c1] == k, res, origin, max_gap=MAX_WALL,
+                             min_width=min_door)
+    return sorted(out, key=lambda o: (o.rooms, o.center))
+
+
 def map_doors(lab: np.ndarray, free: np.ndarray, rooms: list[Room], spec: GridSpec,
               min_door: float = 0.3) -> tuple[list, list, dict]:
     """Door pixel boxes, their room pairs and counts (``fallback_doors``, ``unplaced_openings``) for rooms
@@ -158,8 +181,7 @@ def map_doors(lab: np.ndarray, free: np.ndarray, rooms: list[Room], spec: GridSp
     if len(rooms) < 2:
         return [], [], info
     door_mask, lab2 = gap_cells(lab, free)
-    openings = find_openings(lab2, door_mask, spec.resolution, spec.origin, max_gap=MAX_WALL,
-                             min_width=min_door)
+    openings = _openings(lab2, door_mask, spec, min_door)
     placed: list[tuple[Box, tuple[int, int]]] = []
     for op in openings:
         a, b = op.rooms
