@@ -70,15 +70,16 @@ def two_rooms(gap: bool = True, touch: bool = False) -> OccupancyMap:
     ox=st.floats(-50, 50),
     oy=st.floats(-50, 50),
     labelled=st.booleans(),
+    yaw=st.floats(-3.1, 3.1),
 )
-def test_write_read_round_trip(tmp_path_factory, grid, res, ox, oy, labelled):
+def test_write_read_round_trip(tmp_path_factory, grid, res, ox, oy, labelled, yaw):
     rooms = (np.arange(grid.size).reshape(grid.shape) % 3 * 700).astype(np.int32) if labelled else None
-    m = OccupancyMap(grid, res, (ox, oy), rooms, name="m")
+    m = OccupancyMap(grid, res, (ox, oy), rooms, name="m", yaw=yaw)
     path = write_map(m, tmp_path_factory.mktemp("rt") / "m.yaml")
     back = read_map(path)
     assert np.array_equal(back.grid, m.grid)
     assert back.resolution == pytest.approx(res, rel=1e-12)
-    assert back.origin == pytest.approx((ox, oy), abs=1e-9)
+    assert back.origin == pytest.approx((ox, oy), abs=1e-9) and back.yaw == yaw
     assert (back.rooms is None) == (rooms is None)
     if rooms is not None:
         assert np.array_equal(back.rooms, rooms)
