@@ -14,11 +14,13 @@ import yaml
 from skimage.measure import label as sk_label
 
 from boxmap import cli
+from boxmap.errors import BoxMapError
 from boxmap.world.__main__ import main
 from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map, write_plan
 from boxmap.world.formats.ipa import MIN_ROOM_AREA, doorway_mask
 from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED
+from boxmap.world.worlds import load_worlds, world_files
 
 IPA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "ipa"
 IPA_MAPS = ["office_a", "lab_ipa", "lab_a_scan", "Freiburg52_scan"]
@@ -170,3 +172,22 @@ def test_a_plan_converts_to_a_labelled_map(tmp_path, capsys):
     m = read_map(tmp_path / "plan.yaml")
     assert m.resolution == 0.05 and m.n_rooms == len(plan.rooms)
     assert _run(["convert", tmp_path / "plan.yaml", tmp_path / "x.json"], capsys)[0] == 2
+
+
+def test_a_folder_of_maps_and_plans(tmp_path, capsys):
+    plan = generate(2, 4)
+    write_plan(plan, tmp_path / "a_plan.json")
+    assert _run(["convert", tmp_path / "a_plan.json", tmp_path / "b_map.yaml"], capsys)[0] == 0
+    cv2.imwrite(str(tmp_path / "c_gt_segmentation.png"), np.full((40, 60), 255, np.uint8))
+    cv2.imwrite(str(tmp_path / "c.png"), np.full((40, 60), 255, np.uint8))
+    (tmp_path / "d_broken.yaml").write_text("image: [", encoding="utf-8")
+    (tmp_path / "notes.txt.bak").write_text("x", encoding="utf-8")
+    names = [p.name for p in world_files(tmp_path)]
+    assert names == ["a_plan.json", "b_map.yaml", "c_gt_segmentation.png", "d_broken.yaml"]
+    worlds = load_worlds(tmp_path)
+    assert [n for n, _ in worlds] == ["a_plan", "b_map", "c"]
+    assert "d_broken.yaml" in capsys.readouterr().err
+    by_name = dict(worlds)
+    assert len(np.unique(by_name["b_map"].room_box_room)) == len(plan.rooms)
+    with pytest.raises(BoxMapError):
+        load_worlds(tmp_path / "a_plan.json")
