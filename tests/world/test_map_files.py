@@ -14,9 +14,18 @@ import yaml
 from skimage.measure import label as sk_label
 
 from boxmap import cli
-from boxmap.errors import BoxMapError
+from boxmap.errors import BoxMapError, FormatError
 from boxmap.world.__main__ import main
-from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map, write_plan
+from boxmap.world.formats import (
+    OccupancyMap,
+    ipa_labels,
+    ipa_map,
+    map_world,
+    read_map,
+    read_rooms,
+    write_map,
+    write_plan,
+)
 from boxmap.world.formats.ipa import MIN_ROOM_AREA, doorway_mask
 from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED
@@ -191,3 +200,16 @@ def test_a_folder_of_maps_and_plans(tmp_path, capsys):
     assert len(np.unique(by_name["b_map"].room_box_room)) == len(plan.rooms)
     with pytest.raises(BoxMapError):
         load_worlds(tmp_path / "a_plan.json")
+
+
+def test_read_rooms_from_each_kind_of_file(tmp_path, capsys):
+    m = OccupancyMap(np.full((6, 8), FREE, np.uint8), 0.05, rooms=np.arange(48, dtype=np.int32).reshape(6, 8))
+    write_map(m, tmp_path / "m.yaml")
+    assert np.array_equal(read_rooms(tmp_path / "m.yaml"), m.rooms)
+    assert np.array_equal(read_rooms(tmp_path / "m_rooms.png"), m.rooms)
+    write_map(OccupancyMap(m.grid, 0.05), tmp_path / "bare.yaml")
+    with pytest.raises(FormatError, match="no room labels"):
+        read_rooms(tmp_path / "bare.yaml")
+    cv2.imwrite(str(tmp_path / "rgb.png"), np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(FormatError, match="one channel"):
+        read_rooms(tmp_path / "rgb.png")

@@ -29,12 +29,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from boxmap.errors import FormatError
 from boxmap.geometry.rectangles import decompose_region
 from boxmap.world.floorplan import Floorplan
 from boxmap.world.formats import houseexpo, houseganpp, native, r2v, rplan_png
 from boxmap.world.formats.common import load_json
 from boxmap.world.formats.ipa import ipa_labels, ipa_map, is_ipa_gt
+from boxmap.world.formats.map_image import read_labels
 from boxmap.world.formats.map_world import map_world, reachable_free
 from boxmap.world.formats.occupancy import OccupancyMap, read_map, resample, write_map
 from boxmap.world.formats.openings import door_box, find_openings
@@ -125,6 +128,19 @@ def read_any_map(path, map_resolution: float | None = None) -> OccupancyMap:
     return read_map(path, map_resolution)
 
 
+def read_rooms(path) -> np.ndarray:
+    """Room labels ``int32 [H, W]`` (0 = no room) of an ipa ground truth (:func:`ipa_labels`), of a map
+    YAML with a ``rooms`` key, or of a single-channel 8/16-bit label image."""
+    if is_ipa_gt(path):
+        return ipa_labels(path)
+    if Path(path).suffix.lower() in (".yaml", ".yml"):
+        m = read_map(path)
+        if m.rooms is None:
+            raise FormatError(path, "the map has no room labels (no 'rooms' key)")
+        return m.rooms
+    return read_labels(path)
+
+
 def read_world(path, resolution: float = DEFAULT_RESOLUTION, map_resolution: float | None = None) -> Raster:
     """The simulator world of any plan or map file at ``resolution`` m/px: :func:`map_world` of a map
     (:func:`is_map_file`), :func:`rasterize` of a floorplan."""
@@ -152,6 +168,7 @@ __all__ = [
     "read_any_map",
     "read_map",
     "read_plan",
+    "read_rooms",
     "read_world",
     "resample",
     "write_map",

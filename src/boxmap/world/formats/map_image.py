@@ -107,14 +107,15 @@ def write_labels(rooms: np.ndarray, path) -> Path:
     return _imwrite(path, rooms.astype(np.uint16))
 
 
-def read_labels(path, shape: tuple[int, int]) -> np.ndarray:
-    """A room-label image (``int32``, 0 = no room) that must be single-channel and of ``shape``."""
+def read_labels(path, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """A room-label image (``int32``, 0 = no room) that must be single-channel (and of ``shape`` when
+    given)."""
     img = load_image(path, "rooms image")
     if img.ndim == 3:
         if img.shape[2] != 1:
             raise FormatError(path, f"rooms image must have one channel of labels, it has {img.shape[2]}")
         img = img[..., 0]
-    if img.shape != tuple(shape):
+    if shape is not None and img.shape != tuple(shape):
         got, want = f"{img.shape[0]}x{img.shape[1]}", f"{shape[0]}x{shape[1]}"
         raise FormatError(path, f"rooms image is {got} px (rows x columns), the map {want}")
     return img.astype(np.int32)
