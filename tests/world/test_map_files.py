@@ -88,6 +88,30 @@ def test_ipa_convert_reads_back_with_doorways_open(tmp_path, capsys, name):
     g.add_nodes_from(range(len(w.meta["room_labels"])))
     g.add_edges_from(w.door_rooms.tolist())
     assert len(w.meta["room_labels"]) == m.n_rooms and nx.is_connected(g)
+    hits = _doorways_with_a_door(m, w, doors)
+    assert len(hits) >= 0.9 * m.n_rooms and np.mean(hits) >= 0.9
+
+
+def _doorways_with_a_door(m, w, doors) -> list[bool]:
+    """For each doorway line (8-connected piece of doorway pixels) at least 0.3 m long (the narrowest door)
+    between two rooms: whether a door of two of those rooms lies within 0.5 m of its centre."""
+    index = {label: k for k, label in enumerate(w.meta["room_labels"])}
+    n, comp = cv2.connectedComponents(doors.astype(np.uint8), connectivity=8)
+    boxes = [w.spec.box_to_world(b) for b in w.door_boxes]
+    hits = []
+    for c in range(1, n):
+        piece = comp == c
+        around = cv2.dilate(piece.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        near = {index[v] for v in np.unique(m.rooms[around]).tolist() if v in index}
+        if len(near) < 2:
+            continue
+        rr, cc = np.nonzero(piece)
+        if max(np.ptp(rr), np.ptp(cc)) + 1 < 0.3 / m.resolution:
+            continue
+        x, y = (cc.mean() + 0.5) * m.resolution, (rr.mean() + 0.5) * m.resolution
+        hits.append(any(set(p.tolist()) <= near and b[0] - 0.5 <= x <= b[2] + 0.5
+                        and b[1] - 0.5 <= y <= b[3] + 0.5 for b, p in zip(boxes, w.door_rooms, strict=True)))
+    return hits
 
 
 @needs_ipa
