@@ -8,6 +8,7 @@ snap_min_share: 0.5            # ... when this share of the edge's side shows it
 split_share: 0.0               # cut boxes along observed walls crossing this share of them (0: off)
 door_iou_match: 0.3            # a new door matches a stored one at this IoU
 forget_visible: 0.9            # an unmatched stored box this much inside the crop is dropped
+door_forget_visible: 0.9       # ... and an unmatched stored door (above 1: doors are not dropped for it)
 same_room_overlap_px: 0.5      # two boxes overlapping this wide in both axes ...
 same_room_min_free: 0.9        # ... with this share of the overlap seen free are one room
 door_check_ext_px: 2           # the door check's region: the door box extended this far across

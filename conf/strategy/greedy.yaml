@@ -11,6 +11,7 @@ seen_share: 0.8            # a box of an entered multi-box room is visited once 
 refine: true               # snap the network's rooms and doors onto the measured map
 exact_visited: true        # rooms measured whole count as visited
 exact_scan_share: 0.5      # paper/compact: exact only when this share of the box is free in the scan itself
+keep_seen_doors: true      # paper/compact: a stored door a crop sees and does not predict again stays
 junction_goals: true       # measure an L/T room where its boxes cross
 frontier_near_px: 8.0      # the frontier fallback only takes frontiers this near the room (null: any)
 finish_frontiers: true     # with no room left, look at the open frontiers before stopping

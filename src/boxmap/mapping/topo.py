@@ -108,6 +108,8 @@ class TopoGraph:
     """Cut boxes along observed walls crossing them (e.g. 0.6); 0 (the default) disables it."""
     door_iou_match: float = 0.3
     forget_visible: float = 0.9
+    door_forget_visible: float = 0.9
+    """An unmatched stored door this much inside the crop is dropped (above 1: never for being unmatched)."""
     same_room_overlap_px: float = 0.5
     same_room_min_free: float = 0.9
     door_check_ext_px: int = 2

@@ -288,7 +288,7 @@ def forget_doors(g, old_door_ids: list[int], touched_d: set[int], win) -> None:
         d = g.doors[k]
         area = max(float(box_area_np(d.box)[0]), 1e-9)
         vis = float(intersection_np(d.box, win)[0, 0]) / area
-        if vis >= g.forget_visible or d.rooms[0] not in g.rooms or d.rooms[1] not in g.rooms:
+        if vis >= g.door_forget_visible or d.rooms[0] not in g.rooms or d.rooms[1] not in g.rooms:
             del g.doors[k]
     for k in list(g.doors):  # rooms dropped in step 3
         a, b = g.doors[k].rooms

@@ -94,6 +94,9 @@ class TopoStrategy:
     """``paper``/``compact``: a room becomes exact (measured whole) only when this share of its box is free
     in the scan itself: refined on the rendered graph, every room of the graph looks closed, and the graph
     would confirm its own hypotheses (None: as the refinement says)."""
+    keep_seen_doors: bool = True
+    """``paper``/``compact``: a stored door stays when a crop sees it and the new prediction does not
+    repeat it (unless its rooms go): the rendered graph is the only memory of the openings measured."""
     junction_goals: bool = True
     """A room with two or more boxes left is measured where they cross when that is reachable: one
     measurement inside both."""
@@ -166,7 +169,10 @@ class TopoStrategy:
         else:
             self._pred = self.predictor
         self._resolution = float(world.spec.resolution)
-        self.topo = TopoGraph(tuple(world.occupancy.shape), **self.topo_kwargs)
+        topo_kw = dict(self.topo_kwargs)
+        if self.mode != "grid" and self.keep_seen_doors:
+            topo_kw["door_forget_visible"] = float("inf")
+        self.topo = TopoGraph(tuple(world.occupancy.shape), **topo_kw)
         occ = self.input_mode == "occupancy"
         self._prev_grid = np.zeros(world.occupancy.shape, np.uint8) if occ else None
         self._log = VisitLog()
