@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 from matplotlib.patches import Patch, Rectangle
 
@@ -31,13 +32,16 @@ def room_colours(n: int, seed: int = 0) -> np.ndarray:
 
 
 def draw_segmentation(ax, grid: np.ndarray, labels: np.ndarray, spec: GridSpec, doors: list[dict],
-                      title: str, ids: bool = True) -> None:
-    """One panel: ``grid`` (occupancy codes of the input map), ``labels`` over it, ``doors`` (records
-    with a ``box`` in metres) on top."""
+                      title: str, ids: bool = True, wall_px: int = 2) -> None:
+    """One panel: ``grid`` (occupancy codes of the input map; walls: OCCUPIED and whatever is not free
+    within ``wall_px`` of free space), ``labels`` over it, ``doors`` (records with a ``box`` in metres) on
+    top."""
     x0, y0, x1, y1 = spec.extent
+    free = grid == FREE
+    near = cv2.dilate(free.astype(np.uint8), np.ones((2 * wall_px + 1,) * 2, np.uint8)).astype(bool)
     base = np.full(grid.shape + (3,), 0.55)
-    base[grid == FREE] = 1.0
-    base[grid == OCCUPIED] = 0.1
+    base[free] = 1.0
+    base[(grid == OCCUPIED) | (near & ~free)] = 0.1
     n = int(labels.max(initial=0))
     colours = room_colours(n)
     img = base.copy()

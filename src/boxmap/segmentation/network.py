@@ -65,8 +65,9 @@ def tile_centres(grid: np.ndarray, stride_px: int) -> list[tuple[int, int]]:
     out = []
     for r in range(half, h + half, stride_px):
         for c in range(half, w + half, stride_px):
-            r0, r1, c0, c1 = max(r - half, 0), min(r - half + stride_px, h), max(c - half, 0), min(c - half + stride_px, w)
-            ii, jj = np.nonzero(grid[r0:r1, c0:c1] == FREE)
+            r0, c0 = max(r - half, 0), max(c - half, 0)
+            square = grid[r0 : min(r - half + stride_px, h), c0 : min(c - half + stride_px, w)]
+            ii, jj = np.nonzero(square == FREE)
             if len(ii) == 0:
                 continue
             k = int(np.argmin((ii + r0 - r) ** 2 + (jj + c0 - c) ** 2))

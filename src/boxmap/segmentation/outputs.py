@@ -1,5 +1,6 @@
-"""What ``python -m boxmap.segment`` writes: ``rooms.png`` (16-bit labels, 0 = no room), ``graph.json``
-(rooms with boxes in metres, doors, adjacency) and ``overlay.png`` (the map, coloured rooms and doors).
+"""``graph.json`` of ``python -m boxmap.segment``: rooms with boxes in metres, doors, adjacency (the
+label image is written by :func:`boxmap.world.formats.map_image.write_labels`, the overlay by
+:mod:`.figure`).
 
 Metres are BoxMap world coordinates (:mod:`boxmap.world.grid`): ``x = ox + column * resolution``,
 ``y = oy + row * resolution`` with ``(ox, oy)`` the map's origin (the image's top-left corner).
@@ -10,30 +11,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from boxmap.errors import BoxMapError
 from boxmap.geometry.rectangles import decompose_region
 from boxmap.segmentation.labels import boundaries
 from boxmap.world.grid import GridSpec
 
 
-def write_labels(labels: np.ndarray, path) -> Path:
-    """``labels`` as a single-channel 16-bit PNG (at most 65535 rooms)."""
-    lab = np.asarray(labels)
-    if lab.max(initial=0) > np.iinfo(np.uint16).max or lab.min(initial=0) < 0:
-        raise BoxMapError(f"{path}: room labels must lie in 0..65535")
-    path = Path(path)
-    if not cv2.imwrite(str(path), lab.astype(np.uint16)):
-        raise BoxMapError(f"{path}: could not write the label image")
-    return path
-
-
 def _metres(spec: GridSpec, box_px) -> list[float]:
     """A pixel box ``(x0, y0, x1, y1)`` of the input image in metres, rounded to the millimetre."""
     b = np.asarray(box_px, dtype=np.float64)
-    return [round(float(v), 3) for v in np.concatenate([spec.pixel_to_world(b[:2]), spec.pixel_to_world(b[2:])])]
+    corners = np.concatenate([spec.pixel_to_world(b[:2]), spec.pixel_to_world(b[2:])])
+    return [round(float(v), 3) for v in corners]
 
 
 def room_records(labels: np.ndarray, spec: GridSpec, max_boxes: int = 8) -> list[dict]:
@@ -66,7 +55,8 @@ def door_records(doors_px: np.ndarray, labels: np.ndarray, spec: GridSpec) -> li
     for box in np.asarray(doors_px, dtype=np.float64).reshape(-1, 4):
         x0, y0, x1, y1 = box
         pad = max(x1 - x0, y1 - y0) / 2 + 2
-        sl = (slice(int(max(y0 - pad, 0)), int(min(y1 + pad, h))), slice(int(max(x0 - pad, 0)), int(min(x1 + pad, w))))
+        sl = (slice(int(max(y0 - pad, 0)), int(min(y1 + pad, h))),
+              slice(int(max(x0 - pad, 0)), int(min(x1 + pad, w))))
         ids, counts = np.unique(labels[sl], return_counts=True)
         keep = ids > 0
         ids, counts = ids[keep], counts[keep]

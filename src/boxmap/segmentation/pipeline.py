@@ -77,8 +77,8 @@ class Segmentation:
     graph: TopoGraph | None = None
 
 
-def segment(grid: np.ndarray, resolution: float, method: str = "network", settings: SegmentSettings | None = None,
-            predictor=None, progress: bool = True) -> Segmentation:
+def segment(grid: np.ndarray, resolution: float, method: str = "network",
+            settings: SegmentSettings | None = None, predictor=None, progress: bool = True) -> Segmentation:
     """Segment an occupancy map ``grid`` (``uint8`` codes) at ``resolution`` m/px with ``method``.
     ``predictor`` (``predict(inputs, pose_rc)``, :mod:`boxmap.mapping.predictors`) is needed for
     ``network``."""
