@@ -5,12 +5,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+import cv2
 import numpy as np
 import pytest
 import torch
 
 from boxmap.errors import BoxMapError
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
+from boxmap.segmentation.figure import overlay_figure, panels_figure
 from boxmap.segmentation.labels import grow, merge_open, relabel
 from boxmap.segmentation.network import network_grid, tile_centres
 from boxmap.segmentation.outputs import graph_record
@@ -147,3 +149,14 @@ def test_graph_record_in_metres():
     ids = {r["id"] for r in rec["rooms"]}
     assert all(set(d["rooms"]) <= ids and d["rooms"][0] != d["rooms"][1] for d in rec["doors"])
     assert all(set(a["rooms"]) <= ids for a in rec["adjacency"])
+
+
+def test_overlay_and_panels_figures_are_written(tmp_path):
+    m = _plan_map(1_000_002)
+    seg = segment(m.grid, m.resolution, "distance", load_settings(), progress=False)
+    rec = graph_record(seg.labels, seg.doors, m.spec, {})
+    one = overlay_figure(m.grid, seg.labels, m.spec, rec["doors"], "plan", tmp_path / "o.png")
+    two = panels_figure([(m.grid, seg.labels, m.spec, rec["doors"], "a")] * 3, tmp_path / "p.png", "plans")
+    for p in (one, two):
+        img = cv2.imread(str(p))
+        assert img is not None and img.std() > 10  # drawn, not blank

@@ -89,3 +89,22 @@ def overlay_figure(grid: np.ndarray, labels: np.ndarray, spec: GridSpec, doors: 
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def panels_figure(panels: list[tuple], out, title: str, cols: int = 2, dpi: int = 80) -> Path:
+    """Several segmentations side by side: ``panels`` of ``(grid, labels, spec, doors, title)`` (as
+    :func:`draw_segmentation` takes them), ``cols`` per row, one legend, written to ``out``."""
+    plt = _pyplot()
+    rows = (len(panels) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 4.6 * rows), dpi=dpi, squeeze=False)
+    for ax, (grid, labels, spec, doors, sub) in zip(axes.ravel(), panels, strict=False):
+        draw_segmentation(ax, grid, labels, spec, doors, sub, ids=False)
+    for ax in axes.ravel()[len(panels):]:
+        ax.axis("off")
+    fig.suptitle(title, fontsize=11)
+    fig.legend(handles=legend_handles(), loc="lower center", ncol=4, fontsize=8)
+    fig.tight_layout(rect=(0, 0.04, 1, 0.96))
+    out = Path(out)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
