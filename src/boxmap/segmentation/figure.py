@@ -96,7 +96,7 @@ def panels_figure(panels: list[tuple], out, title: str, cols: int = 2, dpi: int 
     :func:`draw_segmentation` takes them), ``cols`` per row, one legend, written to ``out``."""
     plt = _pyplot()
     rows = (len(panels) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 4.6 * rows), dpi=dpi, squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 5.0 * rows), dpi=dpi, squeeze=False)
     for ax, (grid, labels, spec, doors, sub) in zip(axes.ravel(), panels, strict=False):
         draw_segmentation(ax, grid, labels, spec, doors, sub, ids=False)
     for ax in axes.ravel()[len(panels):]:
