@@ -14,11 +14,22 @@ import yaml
 from skimage.measure import label as sk_label
 
 from boxmap import cli
+from boxmap.errors import BoxMapError, FormatError
 from boxmap.world.__main__ import main
-from boxmap.world.formats import ipa_labels, ipa_map, map_world, read_map, write_plan
+from boxmap.world.formats import (
+    OccupancyMap,
+    ipa_labels,
+    ipa_map,
+    map_world,
+    read_map,
+    read_rooms,
+    write_map,
+    write_plan,
+)
 from boxmap.world.formats.ipa import MIN_ROOM_AREA, doorway_mask
 from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED
+from boxmap.world.worlds import load_worlds, world_files
 
 IPA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "ipa"
 IPA_MAPS = ["office_a", "lab_ipa", "lab_a_scan", "Freiburg52_scan"]
@@ -77,6 +88,30 @@ def test_ipa_convert_reads_back_with_doorways_open(tmp_path, capsys, name):
     g.add_nodes_from(range(len(w.meta["room_labels"])))
     g.add_edges_from(w.door_rooms.tolist())
     assert len(w.meta["room_labels"]) == m.n_rooms and nx.is_connected(g)
+    hits = _doorways_with_a_door(m, w, doors)
+    assert len(hits) >= 0.9 * m.n_rooms and np.mean(hits) >= 0.9
+
+
+def _doorways_with_a_door(m, w, doors) -> list[bool]:
+    """For each doorway line (8-connected piece of doorway pixels) at least 0.3 m long (the narrowest door)
+    between two rooms: whether a door of two of those rooms lies within 0.5 m of its centre."""
+    index = {label: k for k, label in enumerate(w.meta["room_labels"])}
+    n, comp = cv2.connectedComponents(doors.astype(np.uint8), connectivity=8)
+    boxes = [w.spec.box_to_world(b) for b in w.door_boxes]
+    hits = []
+    for c in range(1, n):
+        piece = comp == c
+        around = cv2.dilate(piece.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        near = {index[v] for v in np.unique(m.rooms[around]).tolist() if v in index}
+        if len(near) < 2:
+            continue
+        rr, cc = np.nonzero(piece)
+        if max(np.ptp(rr), np.ptp(cc)) + 1 < 0.3 / m.resolution:
+            continue
+        x, y = (cc.mean() + 0.5) * m.resolution, (rr.mean() + 0.5) * m.resolution
+        hits.append(any(set(p.tolist()) <= near and b[0] - 0.5 <= x <= b[2] + 0.5
+                        and b[1] - 0.5 <= y <= b[3] + 0.5 for b, p in zip(boxes, w.door_rooms, strict=True)))
+    return hits
 
 
 @needs_ipa
@@ -170,3 +205,35 @@ def test_a_plan_converts_to_a_labelled_map(tmp_path, capsys):
     m = read_map(tmp_path / "plan.yaml")
     assert m.resolution == 0.05 and m.n_rooms == len(plan.rooms)
     assert _run(["convert", tmp_path / "plan.yaml", tmp_path / "x.json"], capsys)[0] == 2
+
+
+def test_a_folder_of_maps_and_plans(tmp_path, capsys):
+    plan = generate(2, 4)
+    write_plan(plan, tmp_path / "a_plan.json")
+    assert _run(["convert", tmp_path / "a_plan.json", tmp_path / "b_map.yaml"], capsys)[0] == 0
+    cv2.imwrite(str(tmp_path / "c_gt_segmentation.png"), np.full((40, 60), 255, np.uint8))
+    cv2.imwrite(str(tmp_path / "c.png"), np.full((40, 60), 255, np.uint8))
+    (tmp_path / "d_broken.yaml").write_text("image: [", encoding="utf-8")
+    (tmp_path / "notes.txt.bak").write_text("x", encoding="utf-8")
+    names = [p.name for p in world_files(tmp_path)]
+    assert names == ["a_plan.json", "b_map.yaml", "c_gt_segmentation.png", "d_broken.yaml"]
+    worlds = load_worlds(tmp_path)
+    assert [n for n, _ in worlds] == ["a_plan", "b_map", "c"]
+    assert "d_broken.yaml" in capsys.readouterr().err
+    by_name = dict(worlds)
+    assert len(np.unique(by_name["b_map"].room_box_room)) == len(plan.rooms)
+    with pytest.raises(BoxMapError):
+        load_worlds(tmp_path / "a_plan.json")
+
+
+def test_read_rooms_from_each_kind_of_file(tmp_path, capsys):
+    m = OccupancyMap(np.full((6, 8), FREE, np.uint8), 0.05, rooms=np.arange(48, dtype=np.int32).reshape(6, 8))
+    write_map(m, tmp_path / "m.yaml")
+    assert np.array_equal(read_rooms(tmp_path / "m.yaml"), m.rooms)
+    assert np.array_equal(read_rooms(tmp_path / "m_rooms.png"), m.rooms)
+    write_map(OccupancyMap(m.grid, 0.05), tmp_path / "bare.yaml")
+    with pytest.raises(FormatError, match="no room labels"):
+        read_rooms(tmp_path / "bare.yaml")
+    cv2.imwrite(str(tmp_path / "rgb.png"), np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(FormatError, match="one channel"):
+        read_rooms(tmp_path / "rgb.png")
