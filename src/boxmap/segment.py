@@ -19,14 +19,14 @@ from pathlib import Path
 import torch
 
 from boxmap import cli
-from boxmap.errors import BoxMapError
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
 from boxmap.segmentation.figure import overlay_figure
 from boxmap.segmentation.outputs import graph_record, write_graph
 from boxmap.segmentation.pipeline import METHODS, load_settings, segment
 from boxmap.segmentation.score import segmentation_score
-from boxmap.world.formats.ipa import IPA_RESOLUTION, ipa_labels, is_ipa_gt
-from boxmap.world.formats.map_image import load_image, read_labels, write_labels
+from boxmap.world.formats import read_rooms
+from boxmap.world.formats.ipa import IPA_RESOLUTION
+from boxmap.world.formats.map_image import read_labels, write_labels
 from boxmap.world.formats.occupancy import YAML_SUFFIXES, read_map
 
 
@@ -69,17 +69,13 @@ def score_parser():
 
 
 def _ground_truth(path: str, resolution: float | None):
-    """``(labels, resolution)`` of a ground truth file (see :func:`score_parser`)."""
-    if Path(path).suffix.lower() in YAML_SUFFIXES:
-        m = read_map(path, resolution)
-        if m.rooms is None:
-            raise BoxMapError(f"{path}: the map has no rooms: label image to score against")
-        return m.rooms, m.resolution
-    res = IPA_RESOLUTION if resolution is None else resolution
-    if is_ipa_gt(path):
-        return ipa_labels(path, resolution=res), res
-    img = load_image(path, "ground-truth label image")
-    return read_labels(path, img.shape[:2]), res
+    """``(labels, resolution)`` of a ground truth file (:func:`boxmap.world.formats.read_rooms`); the
+    resolution: ``resolution``, else a YAML's, else the ipa maps'."""
+    labels = read_rooms(path)
+    if resolution is None:
+        is_yaml = Path(path).suffix.lower() in YAML_SUFFIXES
+        resolution = read_map(path).resolution if is_yaml else IPA_RESOLUTION
+    return labels, resolution
 
 
 def _score(argv) -> int:
