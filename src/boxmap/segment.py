@@ -42,7 +42,7 @@ def segment_parser():
     p.add_argument("--method", choices=METHODS, default="network",
                    help="network: the shipped model tiled over the map; distance / morphological: baselines")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--weights", help="model weights or checkpoint (default: the shipped model)")
+    p.add_argument("--weights", help="model weights or checkpoint; none given: the shipped model")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
                    help="a setting of conf/segment.yaml, e.g. segment.stride_px=16 or mapping.iou_match=0.4 "
                    "(repeatable)")
