@@ -20,6 +20,7 @@ from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.model.weights import Predictor
+from boxmap.training.threads import set_training_threads
 from boxmap.world.plans import load_plans
 
 
@@ -43,6 +44,7 @@ def _instantiate_list(node) -> list:
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the model described by ``cfg``; return the final metrics."""
     pl.seed_everything(int(cfg.seed), workers=True)
+    set_training_threads(cfg.get("torch_threads", "auto"), int(cfg.data.get("num_workers", 0) or 0))
     if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
         torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)

@@ -1,0 +1,27 @@
+"""Training threads: the CPUs granted, less the data workers."""
+
+import pytest
+
+from boxmap.errors import BoxMapError
+from boxmap.training import threads
+
+
+def test_auto_leaves_a_core_per_data_worker(monkeypatch):
+    monkeypatch.setattr(threads, "available_cpus", lambda: 4)
+    assert threads.training_threads("auto", 1) == 3
+    assert threads.training_threads("auto", 8) == 1
+    assert threads.training_threads(None, 0) == 4
+    assert threads.training_threads(2, 1) == 2
+    for bad in (0, -1, "many"):
+        with pytest.raises(BoxMapError, match="torch_threads"):
+            threads.training_threads(bad, 1)
+
+
+def test_a_cgroup_quota_caps_the_affinity_mask(monkeypatch, tmp_path):
+    f = tmp_path / "cpu.max"
+    f.write_text("150000 100000\n")
+    monkeypatch.setattr(threads, "CGROUP_FILES", (f, tmp_path / "none"))
+    monkeypatch.setattr(threads.os, "sched_getaffinity", lambda pid: set(range(64)))
+    assert threads.cgroup_cpus() == 1.5 and threads.available_cpus() == 1
+    f.write_text("max 100000\n")
+    assert threads.cgroup_cpus() is None and threads.available_cpus() == 64
