@@ -35,8 +35,15 @@ class Blindfolded:
     def __init__(self, inner: TopoStrategy, real_reach: bool):
         self.inner, self.real_reach, self.name = inner, real_reach, inner.name
 
-    def reset(self, world, rng):
-        self.inner.reset(world, rng)
+    def reset(self, spec, rng, start=None):
+        self.inner.reset(spec, rng, start)
+
+    @property
+    def uses_ground_truth(self):
+        return self.inner.uses_ground_truth
+
+    def see_ground_truth(self, world):
+        self.inner.see_ground_truth(world)
 
     def memory_bytes(self):
         return self.inner.memory_bytes()
@@ -111,8 +118,15 @@ class Recorder:
     def __init__(self, inner):
         self.inner, self.name, self.kept = inner, inner.name, []
 
-    def reset(self, world, rng):
-        self.inner.reset(world, rng)
+    def reset(self, spec, rng, start=None):
+        self.inner.reset(spec, rng, start)
+
+    @property
+    def uses_ground_truth(self):
+        return self.inner.uses_ground_truth
+
+    def see_ground_truth(self, world):
+        self.inner.see_ground_truth(world)
 
     def decide(self, state):
         d = self.inner.decide(state)

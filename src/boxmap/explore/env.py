@@ -30,7 +30,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from boxmap.explore.episode import Decision, Episode, EpisodeState, ExploreConfig
+from boxmap.explore.episode import Decision, Episode, EpisodeState, ExploreConfig, hand_ground_truth
 from boxmap.mapping.inputs import network_input
 from boxmap.pathing import find_frontiers
 from boxmap.world.grid import CROP_SIZE
@@ -92,7 +92,7 @@ class ExplorationEnv(EnvBase):
         return self.episode.map
 
     def _obs(self) -> dict:
-        pose = self.robot.cell
+        pose = self.episode.odometry.cell  # what the robot believes (its true cell without drift)
         x = network_input(self.gmap.grid, self.state.last_local, pose)
         return {
             "local_map": torch.as_tensor(x, dtype=torch.float32, device=self.device),
@@ -108,7 +108,7 @@ class ExplorationEnv(EnvBase):
         h, w = self.world.occupancy.shape
         a = action.detach().cpu().numpy().astype(np.int64).reshape(2)
         goal = (int(np.clip(a[0], 0, h - 1)), int(np.clip(a[1], 0, w - 1)))
-        return Decision(None, "stop") if goal == self.robot.cell else Decision(goal)
+        return Decision(None, "stop") if goal == self.episode.odometry.cell else Decision(goal)
 
     def _reward_and_flags(self, stop: str | None) -> tuple[float, bool, bool]:
         """``(reward, terminated, truncated)`` after :meth:`Episode.step` ended with ``stop``."""
@@ -168,10 +168,11 @@ class StrategyPolicy:
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         env = self.env
         if self._episode != env._episode:
-            self.strategy.reset(env.world, self.rng)
+            self.strategy.reset(env.world.spec, self.rng, env.episode.start)
+            hand_ground_truth(self.strategy, env.world)
             self._episode = env._episode
         d = self.strategy.decide(env.state)
         self.last_decision = d
-        goal = d.goal if d.goal is not None else env.robot.cell
+        goal = d.goal if d.goal is not None else env.episode.odometry.cell
         td.set("action", torch.as_tensor(np.array(goal, dtype=np.int64), device=env.device))
         return td

@@ -32,8 +32,8 @@ import numpy as np
 
 from boxmap.errors import PoseError
 from boxmap.pathing import Path, astar, inflate
-from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
-from boxmap.world.grid import FREE, OCCUPIED
+from boxmap.sim import GlobalMap, Laser, Odometry, Robot, free_coverage
+from boxmap.world.grid import FREE, OCCUPIED, GridSpec
 from boxmap.world.raster import Raster
 
 
@@ -49,6 +49,10 @@ class ExploreConfig:
     beams: int = 360
     max_range: float = 9.0
     noise_std: float = 0.0
+    """Laser range noise: standard deviation in metres (:class:`boxmap.sim.Laser`)."""
+    odom_noise: float = 0.0
+    """Odometry drift: the translation error's standard deviation as a fraction of the distance driven
+    (0.01: 1 %), the heading's derived from it (:mod:`boxmap.sim.odometry`). 0: the robot knows its pose."""
 
     def inflation_px(self, resolution: float) -> int:
         return int(np.ceil(self.robot_radius / resolution - 1e-9))
@@ -68,20 +72,33 @@ class Decision:
 
 
 class Strategy(Protocol):
+    """What the episode asks of a strategy. :meth:`reset` gets the map's size and resolution and the start,
+    never the plan: the episode owns the world, the simulator and the metrics. A strategy that is meant to
+    know the plan (the oracle, the ``*_gt`` variants, an ``"oracle"`` predictor: upper and lower bounds)
+    says so with ``uses_ground_truth`` and is handed it by :func:`hand_ground_truth`."""
+
     name: str
 
-    def reset(self, world: Raster, rng: np.random.Generator) -> None: ...
+    def reset(self, spec: GridSpec, rng: np.random.Generator, start: tuple[int, int]) -> None: ...
 
     def decide(self, state: EpisodeState) -> Decision: ...
 
 
+def hand_ground_truth(strategy, world: Raster) -> None:
+    """``strategy.see_ground_truth(world)`` after its reset when its ``uses_ground_truth`` is true; every
+    other strategy never sees ``world``."""
+    if getattr(strategy, "uses_ground_truth", False):
+        strategy.see_ground_truth(world)
+
+
 @dataclass
 class EpisodeState:
-    """What a strategy may look at: the accumulated map, the pose, the latest scan, the history."""
+    """What a strategy may look at: the accumulated map, the pose, the latest scan, the history. All of it
+    is what the robot believes: the map built from its believed poses, ``robot.cell`` its believed cell
+    (:class:`boxmap.sim.Odometry`; the true pose when the odometry is exact)."""
 
-    world: Raster
     map: GlobalMap
-    robot: Robot
+    robot: Odometry
     last_local: np.ndarray
     inflation_px: int
     visited: list[tuple[int, int]]
@@ -116,7 +133,10 @@ class EpisodeResult:
     memory_bytes: int
     wall_s: float
     poses: list[tuple[int, int]]
+    """The believed cell of each measurement (the true one without odometry drift)."""
     goals: list[tuple[int, int]]
+    pose_errors_m: list[float] = field(default_factory=list)
+    """Distance from the believed to the true position at each measurement, metres."""
     snapshots: list[Snapshot] = field(default_factory=list, repr=False)
     final_grid: np.ndarray | None = field(default=None, repr=False)
     """The accumulated occupancy map at the end (not in :meth:`to_json`)."""
@@ -181,16 +201,20 @@ class Episode:
         self.start = start if start is not None else sample_start(world, rng, self.inflation_px)
         res = world.spec.resolution
         self.robot = Robot(world.occupancy, self.start, resolution=res)
+        """The true robot, on the ground truth."""
+        self.odometry = Odometry(self.start, world.occupancy.shape, cfg.odom_noise, res, rng)
+        """What the robot believes of its pose."""
         self.laser = Laser(beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=res)
         self.map = GlobalMap(world.occupancy.shape)
         self.keep_snapshots = keep_snapshots
         self.on_measurement = on_measurement
         self.poses: list[tuple[int, int]] = []
         self.goals: list[tuple[int, int]] = []
+        self.pose_errors_m: list[float] = []
         self.snapshots: list[Snapshot] = []
         self.last_path: Path | None = None
         """The path followed by the last :meth:`step` that moved the robot."""
-        self.state = EpisodeState(world, self.map, self.robot, np.zeros(world.occupancy.shape, np.uint8),
+        self.state = EpisodeState(self.map, self.odometry, np.zeros(world.occupancy.shape, np.uint8),
                                   self.inflation_px, self.poses, cfg)
 
     def reset(self) -> str | None:
@@ -212,7 +236,7 @@ class Episode:
             return "unreachable"
         if self.robot.steps + path.steps > self.config.max_steps:
             return "max_steps"
-        self.robot.follow(path.cells)
+        self._move(path.cells)
         self.last_path = path
         self.goals.append(tuple(int(v) for v in decision.goal))
         if snap is not None:
@@ -220,15 +244,31 @@ class Episode:
         return self._measure()
 
     def _plan(self, decision: Decision) -> Path | None:
+        """The path to follow, in the believed frame (the ground truth's free prefix of a handed-over path
+        when the odometry is exact; with drift the check happens where the robot drives, :meth:`_move`)."""
         if decision.path is not None:
-            cells = free_prefix(np.asarray(decision.path, dtype=np.int64), self.world.occupancy)
+            cells = np.asarray(decision.path, dtype=np.int64)
+            if not self.odometry.drifts:
+                cells = free_prefix(cells, self.world.occupancy)
             return Path(cells=cells, cost=float("nan"))
-        return astar(self.map.grid, self.robot.cell, decision.goal,
+        return astar(self.map.grid, self.odometry.cell, decision.goal,
                      unknown_traversable=self.config.unknown_traversable, inflation_px=self.inflation_px)
 
+    def _move(self, cells: np.ndarray) -> None:
+        """Drive the planned ``cells`` on the ground truth (with drift: the same motion from the true pose,
+        up to the first cell that blocks) and integrate the odometry."""
+        if self.odometry.drifts:
+            cells = free_prefix(self.odometry.true_path(cells, self.robot.cell), self.world.occupancy)
+        d0 = self.robot.distance_m
+        self.robot.follow(cells)
+        self.odometry.moved(cells, self.robot.distance_m - d0)
+
     def _measure(self) -> str | None:
-        pose = self.robot.cell
-        _, local = self.laser.scan_world(self.world.occupancy, (pose[1] + 0.5, pose[0] + 0.5), rng=self.rng)
+        true = self.robot.cell
+        _, local = self.laser.scan_world(self.world.occupancy, (true[1] + 0.5, true[0] + 0.5), rng=self.rng)
+        local = self.odometry.to_belief(local, true)
+        pose = self.odometry.cell
+        self.pose_errors_m.append(self.odometry.error_px(true) * self.world.spec.resolution)
         if self.on_measurement is not None:
             self.on_measurement(self.map.grid, local, pose)
         self.map.integrate(local)
@@ -250,7 +290,8 @@ class Episode:
             plan=plan_name, strategy=strategy.name, seed=seed, start=self.start, steps=self.robot.steps,
             distance_m=self.robot.distance_m, updates=self.map.n_updates, stop_reason=stop,
             coverage=self.coverage, memory_bytes=int(mem), wall_s=wall_s, poses=self.poses,
-            goals=self.goals, snapshots=self.snapshots, final_grid=self.map.grid.copy(),
+            goals=self.goals, pose_errors_m=self.pose_errors_m, snapshots=self.snapshots,
+            final_grid=self.map.grid.copy(),
         )
 
 
@@ -274,7 +315,8 @@ def run_episode(
     rng = np.random.default_rng(seed)
     episode = Episode(world, rng, config, start=start, keep_snapshots=keep_snapshots,
                       on_measurement=on_measurement)
-    strategy.reset(world, rng)
+    strategy.reset(world.spec, rng, episode.start)
+    hand_ground_truth(strategy, world)
     t0 = time.perf_counter()
     stop = episode.reset()
     while stop is None:

@@ -5,6 +5,7 @@ Data flows one way: :mod:`boxmap.world` -> :mod:`boxmap.sim` -> the model and ex
 
 from boxmap.sim.laser import CORNER_EPS, Laser, Scan, check_pose
 from boxmap.sim.maps import GlobalMap, free_coverage
+from boxmap.sim.odometry import Odometry
 from boxmap.sim.reference import reference_scan
 from boxmap.sim.robot import Robot, check_cell
 
@@ -12,6 +13,7 @@ __all__ = [
     "CORNER_EPS",
     "GlobalMap",
     "Laser",
+    "Odometry",
     "Robot",
     "Scan",
     "check_cell",

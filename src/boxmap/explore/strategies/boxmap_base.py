@@ -152,21 +152,33 @@ class TopoStrategy:
         self._pred = None
 
     # --- episode hooks ---------------------------------------------------------------------------------
-    def reset(self, world, rng) -> None:
+    @property
+    def uses_ground_truth(self) -> bool:
+        """With ``predictor="oracle"`` (``greedy_gt``, ``rh_gt``) the ground-truth boxes stand in for the
+        network: the episode hands it the plan (:meth:`see_ground_truth`)."""
+        return isinstance(self.predictor, str)
+
+    def see_ground_truth(self, world) -> None:
+        """The plan, for the ground-truth predictor only (:class:`~boxmap.mapping.predictors.OraclePredictor`,
+        the upper bound of a perfect network)."""
+        self._pred = OraclePredictor(world)
+
+    def reset(self, spec, rng, start=None) -> None:
+        """A new episode on a map of ``spec`` (:class:`~boxmap.world.grid.GridSpec`: size, resolution)."""
         if self.predictor is None:
             raise ValueError(f"strategy {self.name}: no predictor (pass a model predictor or 'oracle')")
         if isinstance(self.predictor, str):
             if self.predictor != "oracle":
                 raise ValueError(f"unknown predictor {self.predictor!r}")
-            self._pred = OraclePredictor(world)
+            self._pred = None  # handed over by see_ground_truth
         else:
             self._pred = self.predictor
-        self._resolution = float(world.spec.resolution)
-        self.topo = TopoGraph(tuple(world.occupancy.shape), **self.topo_kwargs)
+        self._resolution = float(spec.resolution)
+        self.topo = TopoGraph(tuple(spec.shape), **self.topo_kwargs)
         occ = self.input_mode == "occupancy"
-        self._prev_grid = np.zeros(world.occupancy.shape, np.uint8) if occ else None
+        self._prev_grid = np.zeros(spec.shape, np.uint8) if occ else None
         self._log = VisitLog()
-        self._grid_bytes = int(world.occupancy.size)
+        self._grid_bytes = int(spec.shape[0] * spec.shape[1])
         self._grid = None
 
     def keeps_grid(self) -> bool:

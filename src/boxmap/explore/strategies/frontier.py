@@ -36,7 +36,7 @@ class FrontierStrategy:
     """``visible`` (unknown pixels a ray reaches) or ``disk`` (every unknown pixel within range)."""
     name: str = "frontier"
 
-    def reset(self, world, rng) -> None:
+    def reset(self, spec, rng, start=None) -> None:
         pass
 
     def decide(self, state: EpisodeState) -> Decision:

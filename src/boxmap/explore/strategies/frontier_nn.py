@@ -79,16 +79,24 @@ class FrontierNNStrategy:
     """Frontiers whose completed-map gain (pixels) is below this are no candidates (0: every frontier)."""
     name: str = "frontier_nn"
 
-    def reset(self, world, rng) -> None:
-        if isinstance(self.predictor, str):
+    @property
+    def uses_ground_truth(self) -> bool:
+        """``predictor="oracle"``: ground-truth boxes as the completion (an upper bound), from the plan."""
+        return isinstance(self.predictor, str)
 
-            self._pred = OraclePredictor(world)
+    def see_ground_truth(self, world) -> None:
+        """The plan, for the ground-truth completion only."""
+        self._pred = OraclePredictor(world)
+
+    def reset(self, spec, rng, start=None) -> None:
+        if isinstance(self.predictor, str):
+            self._pred = None  # handed over by see_ground_truth
         elif self.predictor is None:
             raise ValueError("frontier_nn needs a predictor (the completion model)")
         else:
             self._pred = self.predictor
-        self._prev = np.zeros(world.occupancy.shape, np.uint8)
-        self._free = np.zeros(world.occupancy.shape, bool)
+        self._prev = np.zeros(spec.shape, np.uint8)
+        self._free = np.zeros(spec.shape, bool)
 
     def completion(self, grid: np.ndarray) -> np.ndarray:
         """The completed map: the accumulated one, with predicted-free unknown cells FREE."""

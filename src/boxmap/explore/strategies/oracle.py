@@ -97,10 +97,17 @@ class OracleStrategy:
     max_exact: int = 12
     name: str = "oracle"
 
-    def reset(self, world, rng) -> None:
-        self.world = world
+    uses_ground_truth = True
+    """The oracle is the lower bound of a robot that knows the plan: the episode hands it over."""
+
+    def reset(self, spec, rng, start=None) -> None:
+        self.world = None
         self._queue = None
         self.tour_cost = None
+
+    def see_ground_truth(self, world) -> None:
+        """The plan (rooms, doors, free space) the tour is planned on."""
+        self.world = world
 
     def memory_bytes(self) -> int:
 
