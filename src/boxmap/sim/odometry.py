@@ -9,7 +9,9 @@ frame) and ``δ_rot`` the turn between this segment's net direction and the prev
 ``[0, π]``; 0 for the first segment):
 
 * heading: ``ε_θ ~ N(0, σ_θ²)``, ``σ_θ = k · (δ_rot + D / L_θ)`` with ``L_θ`` = :data:`HEADING_LENGTH_M`
-  (1 m): at 1 % the heading drifts by 0.01 rad (0.57°) per metre driven, plus 1 % of each turn;
+  (10 m): 1 % of each turn, and at 1 % 0.001 rad (0.057°) per metre driven. ``L_θ`` makes the two
+  position errors of a 20 m segment equal: the lateral error of the heading's ``σ_θ D / 2`` and the
+  translation's ``k D``;
 * translation: ``e ~ N(0, σ_t² I₂)``, ``σ_t = k · D`` per axis;
 * belief update (midpoint heading): ``b' = b + R(φ + ε_θ / 2) Δ + e``, ``φ' = φ + ε_θ``,
 
@@ -35,7 +37,7 @@ from skimage.draw import line
 
 from boxmap.world.grid import FREE
 
-HEADING_LENGTH_M: float = 1.0
+HEADING_LENGTH_M: float = 10.0
 """Metres of driving over which the heading error's standard deviation grows by ``noise`` radians."""
 
 
