@@ -51,6 +51,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--lam", type=float, help="frontier: reward weight of the information gain "
                    "(default: conf/strategy/frontier.yaml)")
     p.add_argument("--noise", type=float, default=0.0, help="laser range noise std, metres")
+    p.add_argument("--miss-prob", type=float, default=0.0,
+                   help="probability that a laser beam gives no return")
+    p.add_argument("--odom-noise", type=float, default=0.0,
+                   help="odometry drift: translation error std as a fraction of the distance driven "
+                   "(0.01 = 1%%; docs/noise.md)")
     p.add_argument("--weights", help="model weights or Lightning checkpoint for greedy/rh/frontier_nn/hybrid "
                    "(default: the shipped boxmap/assets/boxmap_small.pt)")
     p.add_argument("--alpha", type=float,
@@ -97,7 +102,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     strategy = _strategy(args, predictor)  # then the settings: a misspelled one is too
     plan = read_plan(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
     world = rasterize(plan)
-    cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
+    cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise,
+                        miss_prob=args.miss_prob, odom_noise=args.odom_noise)
     start = tuple(args.start) if args.start else None
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)

@@ -16,6 +16,15 @@ A strategy may hand over the path to follow (:attr:`Decision.path`: the oracle's
 truth blocks (a wall, or a diagonal squeeze between two walls) and measures there. Otherwise the loop plans
 A* on the accumulated map.
 
+Noise (:class:`ExploreConfig`, all drawn from the episode's one generator, seeded by the episode's seed):
+laser range noise (``noise_std``) and missed returns (``miss_prob``), :class:`boxmap.sim.Laser`; odometry
+drift (``odom_noise``), :mod:`boxmap.sim.odometry`. With drift the episode keeps two poses: the true one
+(:attr:`Episode.robot`, on the ground truth: the laser scans from it, the robot drives there and stops at
+its walls) and the believed one (:attr:`Episode.odometry`): the accumulated map is built from the believed
+pose, the strategies plan on it from the believed cell, and a planned path is driven as the same motion
+from the true pose. The metrics compare the final map, in the believed frame, with the ground truth as they
+are (what a robot gets). ``poses`` are the believed cells; ``pose_errors_m`` the drift at each measurement.
+
 Each stop is recorded with its reason: ``done`` (the strategy has nothing left: no frontier, no
 unvisited room), ``exhausted`` (frontiers remain, but only at goals already measured from: one more
 measurement there cannot clear them), ``unreachable`` (goals remain but none can be reached on the known
@@ -50,6 +59,8 @@ class ExploreConfig:
     max_range: float = 9.0
     noise_std: float = 0.0
     """Laser range noise: standard deviation in metres (:class:`boxmap.sim.Laser`)."""
+    miss_prob: float = 0.0
+    """Laser missed returns: the probability that a beam gives no return."""
     odom_noise: float = 0.0
     """Odometry drift: the translation error's standard deviation as a fraction of the distance driven
     (0.01: 1 %), the heading's derived from it (:mod:`boxmap.sim.odometry`). 0: the robot knows its pose."""
@@ -204,7 +215,8 @@ class Episode:
         """The true robot, on the ground truth."""
         self.odometry = Odometry(self.start, world.occupancy.shape, cfg.odom_noise, res, rng)
         """What the robot believes of its pose."""
-        self.laser = Laser(beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=res)
+        self.laser = Laser(beams=cfg.beams, max_range=cfg.max_range, noise_std=cfg.noise_std, resolution=res,
+                           miss_prob=cfg.miss_prob)
         self.map = GlobalMap(world.occupancy.shape)
         self.keep_snapshots = keep_snapshots
         self.on_measurement = on_measurement

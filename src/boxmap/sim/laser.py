@@ -31,6 +31,9 @@ Ray semantics (shared with :func:`boxmap.sim.reference.reference_scan`, which ch
   rule any negative error, however small, would put the end point in the free cell before the wall: half
   the beams of a 1 cm noise would draw a wall one cell into the room. One normal is drawn per beam (hit
   or not), so the same generator state gives the same scan.
+* Missed returns (``miss_prob > 0``): each beam independently gives no return with probability
+  ``miss_prob`` (drawn after the range noise): range ``max_range``, ``hit=False``, and it marks nothing in
+  the local map (a mapper drops a beam without a return). The robot's cell stays FREE.
 """
 
 from __future__ import annotations
@@ -123,6 +126,7 @@ class Laser:
         max_range: range in metres.
         fov: angular field of view in radians; beam ``k`` is at ``k * fov / beams``.
         noise_std: standard deviation of the Gaussian range noise in metres (0: exact).
+        miss_prob: probability that a beam gives no return (0: every beam returns).
         resolution: metres per pixel of the grids it scans.
     """
 
@@ -131,6 +135,7 @@ class Laser:
     fov: float = 2.0 * math.pi
     noise_std: float = 0.0
     resolution: float = DEFAULT_RESOLUTION
+    miss_prob: float = 0.0
     _angles: np.ndarray = field(init=False, repr=False, compare=False)
     _cos: np.ndarray = field(init=False, repr=False, compare=False)
     _sin: np.ndarray = field(init=False, repr=False, compare=False)
@@ -144,6 +149,8 @@ class Laser:
             raise ValueError(f"fov must be in (0, 2*pi] radians, got {self.fov}")
         if not (self.noise_std >= 0 and math.isfinite(self.noise_std)):
             raise ValueError(f"noise_std must be a non-negative number of metres, got {self.noise_std}")
+        if not (0.0 <= self.miss_prob < 1.0):
+            raise ValueError(f"miss_prob must be a probability in [0, 1), got {self.miss_prob}")
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
             raise ValueError(
                 f"resolution must be a positive number of metres per pixel, got {self.resolution}"
@@ -212,6 +219,14 @@ class Laser:
         else:
             noise = _NO_NOISE
             use_noise = False
+        cos_a, sin_a, keep = self._cos, self._sin, None
+        if self.miss_prob > 0:
+            if rng is None:
+                raise ValueError("a numpy.random.Generator (rng) is required when miss_prob > 0")
+            keep = rng.random(n) >= self.miss_prob
+            cos_a, sin_a = cos_a[keep], sin_a[keep]
+            noise = noise[keep] if use_noise else noise
+            n = int(keep.sum())
         ranges = np.empty(n, dtype=np.float32)
         hits = np.empty(n, dtype=np.bool_)
         hit_rc = np.empty((n, 2), dtype=np.int32)
@@ -219,8 +234,8 @@ class Laser:
             occ,
             u,
             v,
-            self._cos,
-            self._sin,
+            cos_a,
+            sin_a,
             self.max_range / self.resolution,
             self.resolution,
             float(self.max_range),
@@ -234,11 +249,21 @@ class Laser:
             hits,
             hit_rc,
         )
+        if keep is not None:  # the missed beams: no return
+            ranges = _scatter(keep, ranges, float(self.max_range))
+            hits, hit_rc = _scatter(keep, hits, False), _scatter(keep, hit_rc, -1)
         return Scan(ranges, hits, self._angles, (u, v), hit_rc, self.resolution)
 
 
 _DUMMY = np.zeros((1, 1), dtype=np.uint8)
 _NO_NOISE = np.zeros(0, dtype=np.float64)
+
+
+def _scatter(keep: np.ndarray, values: np.ndarray, fill) -> np.ndarray:
+    """``values`` of the kept beams in a full-length array, ``fill`` at the others."""
+    out = np.full((keep.shape[0], *values.shape[1:]), fill, dtype=values.dtype)
+    out[keep] = values
+    return out
 
 
 def _prepare_out(out, shape) -> np.ndarray:
