@@ -42,8 +42,8 @@ class Blindfolded:
     def uses_ground_truth(self):
         return self.inner.uses_ground_truth
 
-    def see_ground_truth(self, world):
-        self.inner.see_ground_truth(world)
+    def see_ground_truth(self, world, true_pose=None):
+        self.inner.see_ground_truth(world, true_pose)
 
     def memory_bytes(self):
         return self.inner.memory_bytes()
@@ -125,8 +125,8 @@ class Recorder:
     def uses_ground_truth(self):
         return self.inner.uses_ground_truth
 
-    def see_ground_truth(self, world):
-        self.inner.see_ground_truth(world)
+    def see_ground_truth(self, world, true_pose=None):
+        self.inner.see_ground_truth(world, true_pose)
 
     def decide(self, state):
         d = self.inner.decide(state)

@@ -43,7 +43,7 @@ def trajectory(world, name: str, predictor, seed: int, cfg: ExploreConfig, scram
     episode = Episode(w, rng, cfg)
     strategy = make_strategy(name, predictor=predictor)
     strategy.reset(w.spec, rng, episode.start)
-    hand_ground_truth(strategy, w)
+    hand_ground_truth(strategy, w, lambda: episode.robot.cell)
     if scrambled:
         scramble(w, np.random.default_rng(seed + 1))
     stop = episode.reset()

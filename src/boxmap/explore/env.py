@@ -169,7 +169,7 @@ class StrategyPolicy:
         env = self.env
         if self._episode != env._episode:
             self.strategy.reset(env.world.spec, self.rng, env.episode.start)
-            hand_ground_truth(self.strategy, env.world)
+            hand_ground_truth(self.strategy, env.world, lambda: env.episode.robot.cell)
             self._episode = env._episode
         d = self.strategy.decide(env.state)
         self.last_decision = d

@@ -95,11 +95,12 @@ class Strategy(Protocol):
     def decide(self, state: EpisodeState) -> Decision: ...
 
 
-def hand_ground_truth(strategy, world: Raster) -> None:
-    """``strategy.see_ground_truth(world)`` after its reset when its ``uses_ground_truth`` is true; every
-    other strategy never sees ``world``."""
+def hand_ground_truth(strategy, world: Raster, true_pose=None) -> None:
+    """``strategy.see_ground_truth(world, true_pose)`` after its reset when its ``uses_ground_truth`` is
+    true (``true_pose()``: the robot's true cell, which differs from ``state.robot.cell`` under odometry
+    drift); every other strategy never sees ``world``."""
     if getattr(strategy, "uses_ground_truth", False):
-        strategy.see_ground_truth(world)
+        strategy.see_ground_truth(world, true_pose)
 
 
 @dataclass
@@ -328,7 +329,7 @@ def run_episode(
     episode = Episode(world, rng, config, start=start, keep_snapshots=keep_snapshots,
                       on_measurement=on_measurement)
     strategy.reset(world.spec, rng, episode.start)
-    hand_ground_truth(strategy, world)
+    hand_ground_truth(strategy, world, lambda: episode.robot.cell)
     t0 = time.perf_counter()
     stop = episode.reset()
     while stop is None:

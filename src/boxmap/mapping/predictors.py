@@ -7,6 +7,11 @@ All three answer ``predict(inputs [2, S, S], pose_rc) -> CropPrediction`` (boxes
 (:func:`boxmap.world.grid.crop_boxes`, as :class:`boxmap.data.crops.CropMaker` does: boxes with at least
 ``min_visible`` of their area inside the crop, clipped to it), whatever the inputs: a test double for the
 graph code, and the upper bound of BoxMap with a perfect network (strategies ``greedy_gt`` / ``rh_gt``).
+It reads the plan, so only the ground-truth strategies hold one
+(:func:`boxmap.explore.episode.hand_ground_truth`).
+With ``true_pose`` (a callable giving the robot's true cell) the crop is cut at the true cell while the
+strategy places it at the believed one: the boxes land where a perfect network would put them under
+odometry drift, moved with the scan (axis-aligned, so a heading error is not followed).
 """
 
 from __future__ import annotations
@@ -23,13 +28,16 @@ from boxmap.world.raster import Raster
 class OraclePredictor:
     """Ground-truth boxes of the crop at ``pose_rc`` (see the module docstring)."""
 
-    def __init__(self, world: Raster, min_visible: float = 0.3, size: int = 128):
+    def __init__(self, world: Raster, min_visible: float = 0.3, size: int = 128, true_pose=None):
         self.world = world
         self.min_visible = float(min_visible)
         self.size = size
+        self.true_pose = true_pose
 
     def predict(self, inputs, pose_rc) -> CropPrediction:
         w = self.world
+        if self.true_pose is not None:
+            pose_rc = self.true_pose()
         rb, rkeep = crop_boxes(w.room_boxes, pose_rc, self.size, self.min_visible)
         db, dkeep = crop_boxes(w.door_boxes, pose_rc, self.size, self.min_visible)
         box_idx = np.flatnonzero(rkeep)

@@ -158,10 +158,10 @@ class TopoStrategy:
         network: the episode hands it the plan (:meth:`see_ground_truth`)."""
         return isinstance(self.predictor, str)
 
-    def see_ground_truth(self, world) -> None:
-        """The plan, for the ground-truth predictor only (:class:`~boxmap.mapping.predictors.OraclePredictor`,
-        the upper bound of a perfect network)."""
-        self._pred = OraclePredictor(world)
+    def see_ground_truth(self, world, true_pose=None) -> None:
+        """The plan (and the true cell, ``true_pose()``), for the ground-truth predictor only
+        (:class:`~boxmap.mapping.predictors.OraclePredictor`, the upper bound of a perfect network)."""
+        self._pred = OraclePredictor(world, true_pose=true_pose)
 
     def reset(self, spec, rng, start=None) -> None:
         """A new episode on a map of ``spec`` (:class:`~boxmap.world.grid.GridSpec`: size, resolution)."""

@@ -84,9 +84,9 @@ class FrontierNNStrategy:
         """``predictor="oracle"``: ground-truth boxes as the completion (an upper bound), from the plan."""
         return isinstance(self.predictor, str)
 
-    def see_ground_truth(self, world) -> None:
-        """The plan, for the ground-truth completion only."""
-        self._pred = OraclePredictor(world)
+    def see_ground_truth(self, world, true_pose=None) -> None:
+        """The plan (and the true cell, ``true_pose()``), for the ground-truth completion only."""
+        self._pred = OraclePredictor(world, true_pose=true_pose)
 
     def reset(self, spec, rng, start=None) -> None:
         if isinstance(self.predictor, str):

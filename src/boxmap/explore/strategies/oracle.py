@@ -102,12 +102,15 @@ class OracleStrategy:
 
     def reset(self, spec, rng, start=None) -> None:
         self.world = None
+        self._true_pose = None
         self._queue = None
         self.tour_cost = None
 
-    def see_ground_truth(self, world) -> None:
-        """The plan (rooms, doors, free space) the tour is planned on."""
+    def see_ground_truth(self, world, true_pose=None) -> None:
+        """The plan (rooms, doors, free space) the tour is planned on, and the true cell (``true_pose()``)
+        it is planned from: the oracle knows where it is, odometry drift or not."""
         self.world = world
+        self._true_pose = true_pose
 
     def memory_bytes(self) -> int:
 
@@ -162,7 +165,7 @@ class OracleStrategy:
         return [cells[k] for k in (order or [])]
 
     def decide(self, state: EpisodeState) -> Decision:
-        pose = state.robot.cell
+        pose = state.robot.cell if self._true_pose is None else self._true_pose()
         if self._queue is None:
             self._queue = self.plan_tour(pose, state.inflation_px)
         while self._queue:
