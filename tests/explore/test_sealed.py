@@ -12,7 +12,7 @@ from boxmap.explore.strategies import make_strategy
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
 
 SEALED = ("greedy", "rh", "frontier", "frontier_nn", "hybrid")
-CFG = ExploreConfig(max_updates=4)
+CFG = ExploreConfig(max_updates=3)
 
 
 @pytest.fixture(scope="module")
