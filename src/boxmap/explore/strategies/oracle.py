@@ -97,10 +97,20 @@ class OracleStrategy:
     max_exact: int = 12
     name: str = "oracle"
 
-    def reset(self, world, rng) -> None:
-        self.world = world
+    uses_ground_truth = True
+    """The oracle is the lower bound of a robot that knows the plan: the episode hands it over."""
+
+    def reset(self, spec, rng, start=None) -> None:
+        self.world = None
+        self._true_pose = None
         self._queue = None
         self.tour_cost = None
+
+    def see_ground_truth(self, world, true_pose=None) -> None:
+        """The plan (rooms, doors, free space) the tour is planned on, and the true cell (``true_pose()``)
+        it is planned from: the oracle knows where it is, odometry drift or not."""
+        self.world = world
+        self._true_pose = true_pose
 
     def memory_bytes(self) -> int:
 
@@ -155,7 +165,7 @@ class OracleStrategy:
         return [cells[k] for k in (order or [])]
 
     def decide(self, state: EpisodeState) -> Decision:
-        pose = state.robot.cell
+        pose = state.robot.cell if self._true_pose is None else self._true_pose()
         if self._queue is None:
             self._queue = self.plan_tour(pose, state.inflation_px)
         while self._queue:
