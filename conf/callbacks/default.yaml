@@ -19,3 +19,11 @@ exploration_eval:
   n_plans: 2
   n_starts: 1
   strategies: [greedy, frontier]
+# debug: every step's sample ids over all ranks, one JSON line per step (off while path is null)
+sample_log:
+  _target_: boxmap.training.sample_log.SampleLog
+  path: null
+# SIGTERM / SIGINT: last.ckpt at the end of the current batch, then exit 143 / 130 with the resume command
+interrupt_checkpoint:
+  _target_: boxmap.training.interrupts.InterruptCheckpoint
+  dirpath: ${paths.ckpt_dir}

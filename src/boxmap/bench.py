@@ -1,4 +1,5 @@
-"""``python -m boxmap.bench {sim,pathing,model,data,decide}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,pathing,model,data,decide,resume}``: speed benchmarks, one JSON object on
+stdout (``resume``: the kill / resume check of :mod:`boxmap.benches.resume`).
 
 ``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
@@ -19,6 +20,7 @@ from boxmap.benches.data import bench_data
 from boxmap.benches.decide import bench_decide
 from boxmap.benches.model import bench_model
 from boxmap.benches.pathing import bench_plan
+from boxmap.benches.resume import bench_resume
 from boxmap.benches.sim import bench_sim
 from boxmap.errors import BoxMapError
 from boxmap.world.formats import read_plan
@@ -61,6 +63,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder whose houseexpo/ and rplan/ give the largest real plan (skipped if absent)")
     g.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="episode seeds per plan")
     g.add_argument("--kwargs", default="{}", help="strategy keywords as JSON, e.g. '{\"alpha\": 0.6}'")
+    r = add("resume", "kill / resume check: a tiny smoke training stopped --kills times, resumed, compared")
+    r.add_argument("--steps", type=int, default=300, help="training steps of the run")
+    r.add_argument("--kills", type=int, default=5, help="stops at random steps, each resumed")
+    r.add_argument("--every", type=int, default=10, help="checkpoint every N steps")
+    r.add_argument("--workers", type=int, default=0, help="DataLoader workers of the stream")
+    r.add_argument("--signals", nargs="+", default=["SIGKILL"], choices=["SIGKILL", "SIGTERM", "SIGINT"],
+                   help="the stops' signals, in turn")
+    r.add_argument("--seed", type=int, default=0, help="draws the kill steps")
+    r.add_argument("--out", help="keep the runs in this folder (default: a temporary one)")
     return p
 
 
@@ -121,6 +132,7 @@ BENCHES = {
     "data": lambda a: bench_data(seconds=a.seconds, batch=a.batch, threads=a.threads, model=a.model),
     "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
     "decide": run_decide,
+    "resume": lambda a: bench_resume(a.steps, a.kills, a.every, a.workers, a.signals, a.seed, a.out),
 }
 """Sub-command -> ``(parsed arguments) -> result dict``."""
 

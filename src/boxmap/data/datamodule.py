@@ -1,10 +1,21 @@
-"""BoxMapDataModule: train / val / test streams of exploration crops from disjoint plan seed ranges."""
+"""BoxMapDataModule: train / val / test streams of exploration crops from disjoint plan seed ranges.
+
+Where the training stream stands is part of every checkpoint (:meth:`BoxMapDataModule.state_dict`): the id
+of the last sample each global worker (DDP rank x DataLoader worker) delivered to a training step, and the
+number of training batches. A run resumed from it (``ckpt_path=...``) continues each worker's stream right
+after that sample (:meth:`boxmap.data.stream.ExplorationCrops.resume_after`), so the resumed run trains on
+the very batches the uninterrupted run would have. A checkpoint without that state (or of another number of
+workers) starts fresh episodes instead.
+"""
 
 from __future__ import annotations
 
+import signal
 import sys
+import warnings
 
 import lightning.pytorch as pl
+import torch
 from torch.utils.data import DataLoader
 
 from boxmap.data.selfpred import SelfPredictionCrops
@@ -57,6 +68,9 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.labels = dict(labels or {})
         self.split_cfg = {"train": dict(train or {}), "val": dict(val or {}), "test": dict(test or {})}
         self.selfpred = dict(selfpred) if selfpred else None
+        self._positions: dict[int, list[int]] = {}  # global worker -> last sample id it delivered
+        self._batches = 0
+        self._resume: dict | None = None
 
     def dataset(self, split: str):
         cfg = dict(self.split_cfg[split])
@@ -97,8 +111,8 @@ class BoxMapDataModule(pl.LightningDataModule):
 
     def _loader(self, split: str, workers: int) -> DataLoader:
         ds = self.dataset(split)
-        if split == "train" and self.trainer is not None and hasattr(ds, "set_epoch"):
-            ds.set_epoch(self.trainer.global_step)  # a resumed run draws fresh episodes
+        if split == "train" and self.trainer is not None:
+            self._continue(ds)
         # fork where it is the platform's default: torchrl's import switches the global start method to
         # spawn, which would make every worker re-import torch
         ctx = "fork" if workers > 0 and sys.platform.startswith("linux") else None
@@ -110,7 +124,61 @@ class BoxMapDataModule(pl.LightningDataModule):
             persistent_workers=False,
             pin_memory=False,
             multiprocessing_context=ctx,
+            worker_init_fn=_leave_signals_to_trainer if workers > 0 else None,
         )
+
+    def n_shards(self) -> int:
+        """Global workers of the training stream: DDP ranks x DataLoader workers."""
+        world = self.trainer.world_size if self.trainer is not None else 1
+        return int(world) * max(self.num_workers, 1)
+
+    def _continue(self, ds) -> None:
+        """Set the training stream ``ds`` to go on where the restored checkpoint stood, or (no state in the
+        checkpoint) to draw fresh episodes at the global step."""
+        state = self._resume
+        if state and hasattr(ds, "resume_after") and int(state["n_shards"]) == self.n_shards():
+            ds.resume_after(dict(state["positions"]), rotate=int(state["batches"]) % max(self.num_workers, 1))
+            return
+        if state:
+            warnings.warn(
+                f"the checkpoint's stream had {state['n_shards']} workers, this run {self.n_shards()}: "
+                "fresh episodes from here", UserWarning, stacklevel=2,
+            )
+        if hasattr(ds, "set_epoch"):
+            ds.set_epoch(self.trainer.global_step)
+
+    def on_before_batch_transfer(self, batch, dataloader_idx: int):
+        """Note the last sample id of every training batch (a batch comes from one worker)."""
+        if self.trainer is not None and self.trainer.training and isinstance(batch, dict) \
+                and "sample_id" in batch:
+            last = [int(v) for v in batch["sample_id"][-1]]
+            self._positions[last[1] % self.n_shards()] = last
+            self._batches += 1
+        return batch
+
+    def state_dict(self) -> dict:
+        """``{"stream": {"n_shards", "batches", "positions": {global worker: [epoch, plan, start, i]}}}``,
+        gathered over the DDP ranks (every rank calls it when a checkpoint is saved)."""
+        if self.shards or self.trainer is None:
+            return {}
+        n = self.n_shards()
+        local = torch.full((n, 4), -1, dtype=torch.int64)
+        for g, p in self._positions.items():
+            local[g] = torch.tensor(p)
+        merged = local
+        if self.trainer.world_size > 1:
+            merged = self.trainer.strategy.all_gather(local).reshape(-1, n, 4).max(dim=0).values
+        positions = {g: [int(v) for v in merged[g]] for g in range(n) if merged[g, 0] >= 0}
+        return {"stream": {"n_shards": n, "batches": self._batches, "positions": positions}}
+
+    def load_state_dict(self, state: dict) -> None:
+        stream = (state or {}).get("stream")
+        if stream:
+            self._resume = stream
+            rank, nw = (self.trainer.global_rank if self.trainer else 0), max(self.num_workers, 1)
+            mine = {int(g): list(p) for g, p in stream["positions"].items()}
+            self._positions = {g: p for g, p in mine.items() if g // nw == rank}  # this rank's workers
+            self._batches = int(stream["batches"])
 
     def train_dataloader(self) -> DataLoader:
         return self._loader("train", self.num_workers)
@@ -120,3 +188,10 @@ class BoxMapDataModule(pl.LightningDataModule):
 
     def test_dataloader(self) -> DataLoader:
         return self._loader("test", 0)
+
+
+def _leave_signals_to_trainer(_worker_id: int) -> None:
+    """DataLoader workers ignore SIGINT and SIGTERM sent to the whole process group: the training process
+    finishes its batch, saves a checkpoint and stops them (:mod:`boxmap.training.interrupts`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)

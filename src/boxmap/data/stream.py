@@ -8,6 +8,13 @@ Sharding: plan ``k`` of the source (in order) goes to global worker ``k mod (wor
 (global worker = rank * num_workers + worker id), so no two workers ever see the same plan. Every random
 choice (start pose, augmentation) is drawn from ``(seed, epoch, plan index, start index)``, so a stream is
 reproducible whatever the number of workers.
+
+Resuming: every sample carries ``sample_id = (epoch, plan index, start index, sample index in the episode)``;
+:meth:`ExplorationCrops.resume_after` takes the last id each global worker had delivered (kept by
+:class:`~boxmap.data.datamodule.BoxMapDataModule` in the checkpoint) and continues each worker's stream
+right after it: the interrupted episode is run again from its seed and its delivered samples are skipped.
+``rotate`` turns the DataLoader's worker ids so that the worker whose batch came next before the
+interruption delivers the first batch after it.
 """
 
 from __future__ import annotations
@@ -36,10 +43,12 @@ def data_explorer() -> FrontierStrategy:
     return FrontierStrategy(**DATA_EXPLORER)
 
 
-def shard_index() -> tuple[int, int]:
-    """(global worker index, number of global workers) over DDP ranks and DataLoader workers."""
+def shard_index(rotate: int = 0) -> tuple[int, int]:
+    """(global worker index, number of global workers) over DDP ranks and DataLoader workers; DataLoader
+    worker ``w`` plays worker ``(w + rotate) mod num_workers`` of its rank."""
     info = get_worker_info()
     wid, nw = (info.id, info.num_workers) if info is not None else (0, 1)
+    wid = (wid + int(rotate)) % nw
     rank, world = 0, 1
     if torch.distributed.is_available() and torch.distributed.is_initialized():
         rank, world = torch.distributed.get_rank(), torch.distributed.get_world_size()
@@ -113,6 +122,8 @@ class ExplorationCrops(IterableDataset):
         self.explore = dict(explore or {})
         self.labels = dict(labels or {})
         self.epoch = 0
+        self.positions: dict[int, tuple[int, int, int, int]] = {}
+        self.rotate = 0
 
     def episode(self, plan, k: int, rng: np.random.Generator) -> list[dict]:
         """The samples of one episode on plan ``k`` (subclasses change how they are made)."""
@@ -121,27 +132,42 @@ class ExplorationCrops(IterableDataset):
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
 
+    def resume_after(self, positions: dict, rotate: int = 0) -> None:
+        """Continue global worker ``g``'s stream after sample id ``positions[g]`` (workers not named start
+        at the beginning of epoch :attr:`epoch`); ``rotate``: see :func:`shard_index`."""
+        self.positions = {int(g): tuple(int(v) for v in p) for g, p in positions.items()}
+        self.rotate = int(rotate)
+
     def __iter__(self) -> Iterator[dict]:
-        me, n_shards = shard_index()
+        me, n_shards = shard_index(self.rotate)
         limit = None
         if self.length is not None:  # a fixed set split over the shards
             limit = self.length // n_shards + (1 if me < self.length % n_shards else 0)
-        produced, epoch = 0, self.epoch
+        last = self.positions.get(me, (self.epoch, -1, -1, -1))  # the last id delivered: go on after it
+        produced, epoch = 0, last[0]
         while True:
             before = produced
             for k in range(me, len(self.source), n_shards):
+                if (epoch, k) < last[:2]:
+                    continue
                 plan = self.source.get(k)
                 for s in range(self.starts_per_plan):
+                    if (epoch, k, s) < last[:3]:
+                        continue
                     rng = np.random.default_rng([self.seed, epoch, k, s])
-                    for sample in self.episode(plan, k, rng):
-                        if self.augment:
+                    for i, sample in enumerate(self.episode(plan, k, rng)):
+                        if self.augment:  # drawn for skipped samples too: the rng goes on as it did
                             sample = random_dihedral(sample, rng)
+                        if (epoch, k, s, i) <= last:
+                            continue
+                        sample["sample_id"] = (epoch, k, s, i)
                         yield sample
                         produced += 1
                         if limit is not None and produced >= limit:
                             return
+            resumed = epoch == last[0] and last[1] >= 0
             epoch += 1  # training loops forever; a fixed set larger than one pass goes around again
-            if produced == before or (
+            if (produced == before and not resumed) or (
                 self.length is None and self.epochs and epoch - self.epoch >= self.epochs
             ):
                 return
@@ -157,6 +183,8 @@ def collate(samples: list[dict]) -> dict:
         "pose": torch.from_numpy(np.stack([s["pose"] for s in samples])),
         "plan_id": torch.tensor([s["plan_id"] for s in samples], dtype=torch.int64),
     }
+    if all("sample_id" in s for s in samples):  # (epoch, plan, start, index): where the stream stands
+        out["sample_id"] = torch.tensor([s["sample_id"] for s in samples], dtype=torch.int64).reshape(-1, 4)
     if all("measured" in s for s in samples):  # fine-tuning: the measured map, channel 0 is predicted
         out["measured"] = torch.from_numpy(np.stack([s["measured"] for s in samples]))
     out["targets"] = [

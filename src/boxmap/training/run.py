@@ -3,7 +3,8 @@
 Checkpoints live in ``${paths.ckpt_dir}`` (``runs/train/<run_name>/checkpoints``), the same directory at
 every launch, so ``ckpt_path=last`` resumes a killed run where it stopped. Resuming a run that already
 reached ``trainer.max_steps`` trains ``trainer.max_steps`` more steps (said on the console); the global step
-continues either way.
+continues either way. A run stopped by SIGTERM or SIGINT saves ``last.ckpt`` first and raises
+:class:`~boxmap.training.interrupts.TrainingInterrupted` (:mod:`boxmap.training.interrupts`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.model.weights import Predictor
+from boxmap.training.interrupts import InterruptCheckpoint, TrainingInterrupted
 from boxmap.world.plans import load_plans
 
 
@@ -69,13 +71,15 @@ def train(cfg: DictConfig) -> dict[str, float]:
     callbacks = _instantiate_list(cfg.get("callbacks"))
     if not loggers:  # nothing to monitor the learning rate into
         callbacks = [c for c in callbacks if not isinstance(c, pl.callbacks.LearningRateMonitor)]
+    # the stop on SIGINT is raised at the end of a batch: after every other callback has seen it
+    callbacks.sort(key=lambda c: isinstance(c, InterruptCheckpoint))
     trainer: pl.Trainer = hydra.utils.instantiate(cfg.trainer, logger=loggers or False, callbacks=callbacks)
     if loggers:
         for lg in loggers:
             lg.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
     run_dir = Path(cfg.paths.run_dir)
     print(f"run directory: {run_dir}  (tensorboard --logdir {run_dir})")
-    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    fit(trainer, module, datamodule, ckpt)
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     if cfg.get("test"):
         trainer.test(module, datamodule=datamodule)
@@ -85,6 +89,19 @@ def train(cfg: DictConfig) -> dict[str, float]:
         table = exploration_table(module, cfg.explore_table, run_dir / "explore")
         print("\nexploration with the model just trained (R1 steps, R2 updates; lower is better):\n" + table)
     return metrics
+
+
+def fit(trainer: pl.Trainer, module, datamodule, ckpt: str | None) -> None:
+    """``trainer.fit``; a fit stopped by SIGTERM or SIGINT (Lightning exits the fit with ``SystemExit``
+    then) -> :class:`TrainingInterrupted` naming the checkpoint its :class:`InterruptCheckpoint` saved."""
+    stoppers = [c for c in trainer.callbacks if isinstance(c, InterruptCheckpoint)]
+    try:
+        trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    except BaseException as e:  # SIGTERMException is a SystemExit; SIGINT ends in one too
+        stopped = next((c.stopped for c in stoppers if c.stopped), None)
+        if stopped is None:
+            raise
+        raise TrainingInterrupted(*stopped, trainer.global_step, trainer.global_rank) from e
 
 
 def exploration_table(module, tcfg, out: Path) -> str:
