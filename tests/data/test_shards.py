@@ -43,9 +43,9 @@ def test_round_trip_is_exact(folders):
         got = list(ShardDataset(folder, split="val"))
         assert len(got) == len(ref) > 0
         for a, b in zip(ref, got, strict=True):
-            assert a.keys() == b.keys()
+            assert a.keys() - {"sample_id"} == b.keys()  # the stream's position: not stored in shards
             assert type(b["plan_id"]) is int and a["plan_id"] == b["plan_id"]
-            for k in a:
+            for k in b:
                 if k == "plan_id":
                     continue
                 assert b[k].dtype == a[k].dtype and b[k].shape == a[k].shape, k
@@ -93,13 +93,31 @@ def corrupt(src, dst, name="shard-00001.npz"):
     return f
 
 
-def test_corrupt_shard_is_a_format_error_naming_it(folders, tmp_path):
+def test_corrupt_shard_is_named_and_skipped_or_a_format_error_when_strict(folders, tmp_path):
+    whole = ShardDataset(folders[0])
     bad = corrupt(folders[0], tmp_path / "bad")
+    with pytest.warns(UserWarning, match="shard-00001.npz: sha256 checksum mismatch.*skipped"):
+        ds = ShardDataset(bad.parent)
+    assert ds.files == [f for f in (bad.parent / w.name for w in whole.files) if f != bad]
+    assert len(list(ds)) == whole.n_samples - whole.counts[1]
     with pytest.raises(FormatError, match="shard-00001.npz.*sha256"):
-        ShardDataset(bad.parent)
+        ShardDataset(bad.parent, verify="strict")
     ds = ShardDataset(bad.parent, verify=False)  # damage is still caught when the file is read
     with pytest.raises(FormatError, match="shard-00001.npz"):
         list(ds)
+
+
+def test_truncated_shards_are_skipped_and_none_left_is_a_format_error(folders, tmp_path):
+    cut = tmp_path / "cut"
+    shutil.copytree(folders[0], cut)
+    files = sorted(cut.glob("shard-*.npz"))
+    files[0].write_bytes(files[0].read_bytes()[:100])
+    with pytest.warns(UserWarning, match=files[0].name):
+        assert ShardDataset(cut).files == files[1:]
+    for f in files[1:]:
+        f.write_bytes(f.read_bytes()[:-10])
+    with pytest.raises(FormatError, match="every shard fails its sha256"), pytest.warns(UserWarning):
+        ShardDataset(cut)
 
 
 def test_missing_files_are_format_errors(folders, tmp_path):

@@ -267,15 +267,39 @@ def read_manifest(folder: str | Path) -> dict:
 
 def verify_checksums(folder: str | Path, manifest: dict | None = None) -> int:
     """Check every shard's sha256 against the manifest; the first mismatch -> :class:`FormatError`."""
+    bad = corrupt_shards(folder, manifest)
+    if bad:
+        raise FormatError(bad[0], CHECKSUM_MISMATCH)
+    return len((manifest if manifest is not None else read_manifest(folder))["shards"])
+
+
+CHECKSUM_MISMATCH = "sha256 checksum mismatch: the shard is corrupt or was modified"
+
+
+def corrupt_shards(folder: str | Path, manifest: dict | None = None) -> list[Path]:
+    """The shard files whose sha256 differs from the manifest's (a missing one -> :class:`FormatError`)."""
     folder = Path(folder)
     manifest = manifest if manifest is not None else read_manifest(folder)
+    bad = []
     for s in manifest["shards"]:
         path = folder / s["file"]
         if not path.is_file():
             raise FormatError(path, f"shard file missing (listed in {MANIFEST})")
         if sha256_of(path) != s["sha256"]:
-            raise FormatError(path, "sha256 checksum mismatch: the shard is corrupt or was modified")
-    return len(manifest["shards"])
+            bad.append(path)
+    return bad
+
+
+def _without_corrupt(folder: Path, manifest: dict) -> dict:
+    """``manifest`` without the shards whose checksum fails, each named in a warning."""
+    bad = {p.name for p in corrupt_shards(folder, manifest)}
+    for name in sorted(bad):
+        warnings.warn(f"{folder / name}: {CHECKSUM_MISMATCH}; skipped (rebuild it with "
+                      "python -m data_pipeline.build)", UserWarning, stacklevel=3)
+    kept = [s for s in manifest["shards"] if s["file"] not in bad]
+    if not kept:
+        raise FormatError(folder, f"every shard fails its sha256 checksum ({len(bad)} of {len(bad)})")
+    return {**manifest, "shards": kept}
 
 
 class ShardDataset(IterableDataset):
@@ -292,8 +316,9 @@ class ShardDataset(IterableDataset):
         augment: a random dihedral transform per sample (:func:`~boxmap.data.augment.random_dihedral`).
         gamma_px: truncation of the ``tsdf`` targets (recomputed exactly from the stored ``sdf``);
             ``None``: the one the shards were built with.
-        verify: check every shard's sha256 now (a mismatch -> :class:`FormatError` naming the file);
-            shards are checked for damage when read either way.
+        verify: check every shard's sha256 now: a shard that fails is named in a warning and left out
+            (every shard failing -> :class:`FormatError`); ``"strict"``: the first that fails ->
+            :class:`FormatError` naming it. Shards are checked for damage when read either way.
 
     Sharding: with at least as many shard files as workers (DataLoader workers x DDP ranks), worker ``w``
     of ``n`` reads the files ``w, w + n, ...`` of the pass's file order; with fewer files every worker reads
@@ -311,13 +336,15 @@ class ShardDataset(IterableDataset):
         shuffle: bool = False,
         augment: bool = False,
         gamma_px: float | None = None,
-        verify: bool = True,
+        verify: bool | str = True,
     ):
         super().__init__()
         self.path = Path(path)
         self.manifest = read_manifest(self.path)
-        if verify:
+        if verify == "strict":
             verify_checksums(self.path, self.manifest)
+        elif verify:
+            self.manifest = _without_corrupt(self.path, self.manifest)
         built = self.manifest.get("split")
         if split is not None and built is not None and built != split:
             warnings.warn(

@@ -9,6 +9,7 @@ from omegaconf import OmegaConf
 
 from boxmap.errors import BoxMapError
 from boxmap.evaluation.pareto import PARETO_THRESHOLDS, pareto_sweep
+from boxmap.evaluation.resume import check_run_config
 from boxmap.explore.batch import evaluate_plans, make_predictor
 from boxmap.explore.settings import strategy_settings
 from boxmap.explore.strategies import NEEDS_MODEL, STRATEGIES
@@ -49,6 +50,7 @@ def evaluate(cfg) -> dict:
                        str(e.get("split", "test")))
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
     out = Path(cfg.out)
+    check_run_config(out, cfg)  # a rerun into out reuses its episodes: only those of this configuration
     rows, summary, _ = evaluate_plans(
         plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,
         base_seed=int(e.get("seed", 0)), workers=workers, weights=e.get("weights"),
