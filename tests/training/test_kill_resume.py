@@ -19,7 +19,7 @@ def test_stopped_three_ways_and_resumed_the_run_matches_the_uninterrupted_one(tm
         line = launch["last_line"]
         assert f"interrupted by {launch['signal']}" in line
         assert "resume: python -m boxmap.train" in line and "ckpt_path=" in line and "last.ckpt" in line
-    for before, after in zip(r["launches"], r["launches"][1:]):
+    for before, after in zip(r["launches"], r["launches"][1:], strict=False):
         assert after["resumed_from"] is not None and after["resumed_from"] <= before["reached"]
     # SIGTERM and SIGINT save at the step they stopped; SIGKILL falls back to the last periodic checkpoint
     assert [r["launches"][i]["resumed_from"] for i in (1, 2)] == [r["launches"][i]["reached"] for i in (0, 1)]

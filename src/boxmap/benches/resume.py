@@ -43,14 +43,20 @@ def _last_step(log: Path) -> int:
     return max(steps, default=0)
 
 
+def _lines(log: Path) -> int:
+    return len(log.read_text().splitlines()) if log.is_file() else 0
+
+
 def launch(cmd: list[str], log: Path, stop_at: int | None = None, sig: str = "SIGKILL",
            timeout: float = 600) -> dict:
-    """Run ``cmd``; with ``stop_at``, send ``sig`` once ``log`` records that step. Returns its exit code,
+    """Run ``cmd``; with ``stop_at``, send ``sig`` once this launch has recorded a step in ``log`` and the
+    record reaches ``stop_at``. Returns its exit code,
     the step it resumed from (None: a fresh start), the step reached, its stderr tail and wall time."""
-    t0 = time.time()
+    t0, lines = time.time(), _lines(log)
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if stop_at is not None:
-        while p.poll() is None and _last_step(log) < stop_at and time.time() - t0 < timeout:
+        while p.poll() is None and time.time() - t0 < timeout and (
+                _lines(log) <= lines or _last_step(log) < stop_at):
             time.sleep(0.1)
         if p.poll() is None:
             p.send_signal(getattr(signal, sig))
