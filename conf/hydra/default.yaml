@@ -20,4 +20,6 @@ help:
       python -m boxmap.train -m hparams_search=boxmap_optuna      # Optuna sweep (sweeps/README.md)
   footer: |
     Runs write to runs/train/<run_name>/ (checkpoints/, tb/); `tensorboard --logdir runs/train`.
+    SIGTERM or Ctrl+C: last.ckpt after the current batch, exit 143 / 130 and the command that resumes.
+    trainer=ddp_cpu: 2 processes on CPU (gloo); callbacks.sample_log.path=FILE records each step's samples.
     Use --cfg job to print the composed config.
