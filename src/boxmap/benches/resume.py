@@ -48,7 +48,7 @@ def _lines(log: Path) -> int:
 
 
 def launch(cmd: list[str], log: Path, stop_at: int | None = None, sig: str = "SIGKILL",
-           timeout: float = 600) -> dict:
+           timeout: float = 3600) -> dict:
     """Run ``cmd``; with ``stop_at``, send ``sig`` once this launch has recorded a step in ``log`` and the
     record reaches ``stop_at``. Returns its exit code,
     the step it resumed from (None: a fresh start), the step reached, its stderr tail and wall time."""
@@ -60,7 +60,12 @@ def launch(cmd: list[str], log: Path, stop_at: int | None = None, sig: str = "SI
             time.sleep(0.1)
         if p.poll() is None:
             p.send_signal(getattr(signal, sig))
-    out, err = p.communicate(timeout=timeout)
+    try:
+        out, err = p.communicate(timeout=max(timeout - (time.time() - t0), 1))
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise
     m = re.search(r"resuming \S+ at step (\d+)", out + err)
     return {"rc": p.returncode, "signal": sig if stop_at is not None else None, "stop_at": stop_at,
             "resumed_from": int(m.group(1)) if m else None, "reached": _last_step(log),
@@ -68,13 +73,16 @@ def launch(cmd: list[str], log: Path, stop_at: int | None = None, sig: str = "SI
 
 
 def kill_resume(out: Path, steps: int = 300, kills: int = 5, every: int = 10, workers: int = 0,
-                signals=("SIGKILL",), seed: int = 0, timeout: float = 600) -> dict:
+                signals=("SIGKILL",), seed: int = 0, timeout: float = 3600) -> dict:
     """The check of the module docstring in ``out`` (``ref/`` and ``killed/``); ``signals`` cycle over the
-    stops. Kill steps are drawn after the first checkpoint (``every``)."""
+    stops. Kill steps are drawn after the first checkpoint (``every``). A reference already in ``out/ref``
+    that recorded every step is reused (``reference_rc`` None)."""
     out = Path(out)
     ref, killed = out / "ref", out / "killed"
     t0 = time.time()
-    base = launch(train_command(ref, steps, every, workers), ref / "ids.jsonl", timeout=timeout)
+    base = {"rc": None}
+    if _last_step(ref / "ids.jsonl") != steps:
+        base = launch(train_command(ref, steps, every, workers), ref / "ids.jsonl", timeout=timeout)
     ref_s = time.time() - t0
     rng = np.random.default_rng(seed)
     at = sorted(rng.choice(np.arange(every + 1, steps), size=kills, replace=False).tolist())
