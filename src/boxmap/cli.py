@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -28,3 +29,40 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
     return argparse.ArgumentParser(
         prog=prog, description=description, formatter_class=argparse.ArgumentDefaultsHelpFormatter
     )
+
+
+def run_hydra(main: Callable[[], object], config: str) -> int:
+    """Call a ``@hydra.main`` function; a config that does not compose (a misspelled key or group option,
+    an unparsable override, a failing ``_target_``) ends with one line naming ``config`` and the problem
+    and exit code 2 instead of Hydra's report and exit code 1. ``HYDRA_FULL_ERROR=1`` set by the user keeps
+    Hydra's full tracebacks."""
+    from hydra.errors import HydraException  # deferred: Hydra is only needed by the Hydra entry points
+
+    if os.environ.get("HYDRA_FULL_ERROR") == "1":
+        main()
+        return 0
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing its report and exiting 1
+    try:
+        main()
+    except HydraException as e:
+        print(f"error: {config}: {hydra_problem(e)}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def hydra_problem(e: BaseException) -> str:
+    """One line of a Hydra error and its cause, e.g. ``Could not override 'traner.max_steps': unknown key
+    'traner' (a new key needs a leading +)``."""
+    cause = e.__cause__
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()] or [type(e).__name__]
+    text = lines[0].rstrip(".")
+    if "Available options" in str(e):
+        k = next(i for i, ln in enumerate(lines) if ln.startswith("Available options"))
+        options = [ln for ln in lines[k + 1:] if not ln.endswith(":") and "=" not in ln]
+        text += f" (available: {', '.join(options)})"
+    full_key = getattr(cause, "full_key", None)
+    if full_key and "not in struct" in str(cause):
+        text += f": unknown key {full_key!r} (a new key needs a leading +)"
+    elif cause is not None and str(cause).strip():
+        text += f": {str(cause).strip().splitlines()[0]}"
+    return text[:400]

@@ -41,6 +41,7 @@ import sys
 
 import hydra
 
+from boxmap import cli
 from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
 from boxmap.evaluation.run import evaluate
@@ -58,8 +59,8 @@ def _hydra_main():
             print(f"error: {err.filename}: {err.strerror}", file=sys.stderr)
             sys.exit(2)
 
-    main()
+    return cli.run_hydra(main, "conf/evaluate.yaml")
 
 
 if __name__ == "__main__":
-    _hydra_main()
+    sys.exit(_hydra_main())

@@ -21,6 +21,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
+from boxmap import cli
 from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
 from boxmap.training.run import train
@@ -38,4 +39,4 @@ def main(cfg: DictConfig) -> float | None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(cli.run_hydra(main, "conf/config.yaml"))

@@ -16,6 +16,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap import cli
+from boxmap.errors import BoxMapError, PoseError
 from boxmap.explore.batch import final_memory_bytes, final_rooms
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.figures import progression_fig4
@@ -24,6 +25,7 @@ from boxmap.explore.settings import conf_settings
 from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStrategy, final_map, make_strategy
 from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
+from boxmap.sim.robot import check_cell
 from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
@@ -45,7 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=MODES, help="graph strategies: paper | compact | grid (default: the "
                    "group's, grid; docs/design.md)")
     p.add_argument("--seed", type=int, default=0, help="seed of the start pose and the sensor noise")
-    p.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"), help="start cell (default: random)")
+    p.add_argument("--start", nargs="+", metavar="ROW,COL",
+                   help="start cell: ROW,COL or ROW COL (default: a random free cell)")
     p.add_argument("--max-updates", type=int, default=60, help="cap on measurement updates")
     p.add_argument("--max-steps", type=int, default=5000, help="cap on steps (pixels traversed)")
     p.add_argument("--lam", type=float, help="frontier: reward weight of the information gain "
@@ -73,6 +76,24 @@ def _strategy(args, predictor):
     return make_strategy(args.strategy, predictor=predictor, **conf_settings(args.strategy, over, args.mode))
 
 
+def start_cell(spec: list[str] | None, world, where: str) -> tuple[int, int] | None:
+    """``--start`` as a free cell of ``world``: ``["R,C"]`` or ``["R", "C"]``; a :class:`BoxMapError`
+    naming ``where`` (the plan) for a cell that is malformed, outside the map or inside a wall."""
+    if not spec:
+        return None
+    parts = [v for s in spec for v in s.split(",") if v.strip()]
+    try:
+        cell = tuple(int(v) for v in parts)
+    except ValueError:
+        cell = ()
+    if len(cell) != 2:
+        raise BoxMapError(f"--start {' '.join(spec)}: expected ROW,COL (two integers)")
+    try:
+        return check_cell(world.occupancy, cell)
+    except PoseError as e:
+        raise BoxMapError(f"{where}: --start {cell[0]},{cell[1]}: {e}") from None
+
+
 def _predictor(args):
     if args.strategy not in NEEDS_MODEL:
         return None
@@ -98,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     plan = read_plan(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
     world = rasterize(plan)
     cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
-    start = tuple(args.start) if args.start else None
+    start = start_cell(args.start, world, args.plan or f"generated plan {plan.name}")
     res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
     out = Path(args.out)
     metrics = _write(out, res, strategy, world)

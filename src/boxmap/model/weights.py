@@ -9,23 +9,31 @@ hyper-parameter says how to build the net).
 
 from __future__ import annotations
 
+import inspect
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.model.boxmap import BoxMapNet
 from boxmap.model.postprocess import CropPrediction, outputs_to_predictions
+from boxmap.model.safe_load import torch_load
 
 DEFAULT_WEIGHTS = "boxmap_small.pt"
 """File name of the shipped model inside the package's ``assets`` folder."""
 
 QUERY_PARAMS: tuple[str, ...] = ("query_embed.weight", "room_head.reference")
 """Parameters with one row per query: :func:`load_weights` copies them across query counts."""
+
+MAX_SIZE = 4096
+"""Largest number a stored net config may hold (channels, layers, queries, input size)."""
+MAX_PARAMETERS = 2e8
+"""Most parameters (about, :func:`_parameter_estimate`) a stored net config may ask for (800 MB)."""
 
 
 def default_weights_path() -> Path:
@@ -67,39 +75,112 @@ class Predictor:
         return cls(net, threshold=threshold, gamma_px=gamma, device=device)
 
 
-def load_net(path: str | Path | None = None) -> tuple[torch.nn.Module, float]:
-    """``(BoxMapNet, gamma_px)`` from a weights file or a Lightning checkpoint; a clear error otherwise."""
+def load_net(path: str | Path | None = None, data: bytes | None = None) -> tuple[torch.nn.Module, float]:
+    """``(BoxMapNet, gamma_px)`` from a weights file or a Lightning checkpoint (``data``: the file's bytes,
+    ``path`` naming it); a :class:`BoxMapError` naming the file and the problem otherwise.
 
+    Loaded weights-only (:func:`~boxmap.model.safe_load.torch_load`); the stored config is checked for
+    known keys and plausible sizes (:func:`_net_kwargs`) before the net is built, and the net's tensors are
+    compared with the file's, so a mismatch names the first tensor that differs."""
     path = weights_path_of(path)
-    if not path.is_file():
+    if data is None and not path.is_file():
         raise BoxMapError(f"{path}: model weights not found")
+    blob = torch_load(path if data is None else data, path)
+    cfg, state, gamma = _parts(path, blob)
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file
-        try:
-            blob = torch.load(path, map_location="cpu", weights_only=False)
-        except Exception:  # noqa: BLE001
-            raise BoxMapError(
-                f"{path}: not a BoxMap weights file or checkpoint ({type(e).__name__})"
-            ) from None
-    if not isinstance(blob, dict):
-        raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint")
-    if blob.get("format") == "boxmap-weights":
-        cfg, state, gamma = blob["net"], blob["state_dict"], float(blob.get("gamma_px", GAMMA_PX))
-    elif "state_dict" in blob and "hyper_parameters" in blob:
-        hp = blob["hyper_parameters"]
-        state = {k[4:]: v for k, v in blob["state_dict"].items() if k.startswith("net.")}
-        cfg = hp.get("net_config") or _legacy_net_config(path, state)
-        gamma = float(hp.get("gamma_px", GAMMA_PX))
-    else:
-        raise BoxMapError(f"{path}: neither a BoxMap weights file nor a Lightning checkpoint")
-    cfg = {k: v for k, v in dict(cfg).items() if k != "_target_"}
-    net = BoxMapNet(**cfg)
+        net = BoxMapNet(**cfg)
+    except Exception as e:  # noqa: BLE001 - any constructor failure means the stored config is unusable
+        problem = f"{type(e).__name__}: {e}"[:200]
+        raise BoxMapError(f"{path}: its net config cannot build a BoxMapNet ({problem})") from None
+    problem = state_mismatch(net.state_dict(), state)
+    if problem:
+        raise BoxMapError(f"{path}: weights do not fit the net config ({problem})")
+    bad = next((k for k, v in state.items() if v.is_floating_point() and not bool(torch.isfinite(v).all())),
+               None)
+    if bad is not None:
+        raise BoxMapError(f"{path}: tensor {bad!r} holds NaN or infinite values")
     try:
         net.load_state_dict(state)
-    except RuntimeError as e:
-        raise BoxMapError(f"{path}: weights do not fit the net config ({str(e).splitlines()[0]})") from None
+    except (RuntimeError, TypeError, ValueError) as e:  # e.g. a dtype that cannot be copied into floats
+        raise BoxMapError(f"{path}: weights do not load ({(str(e).splitlines() or [''])[0][:160]})") from None
     return net.eval(), gamma
+
+
+def _parts(path: Path, blob) -> tuple[dict, dict, float]:
+    """Net kwargs, net state dict and gamma of a loaded weights file or Lightning checkpoint, checked."""
+    if not isinstance(blob, dict):
+        raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint (holds a {type(blob).__name__})")
+    if blob.get("format") == "boxmap-weights":
+        cfg, state, gamma = blob.get("net"), blob.get("state_dict"), blob.get("gamma_px", GAMMA_PX)
+    elif isinstance(blob.get("state_dict"), dict) and isinstance(blob.get("hyper_parameters"), dict):
+        hp = blob["hyper_parameters"]
+        state = {k[4:]: v for k, v in blob["state_dict"].items()
+                 if isinstance(k, str) and k.startswith("net.")}
+        cfg, gamma = hp.get("net_config"), hp.get("gamma_px", GAMMA_PX)
+    else:
+        raise BoxMapError(f"{path}: neither a BoxMap weights file nor a Lightning checkpoint")
+    if not isinstance(state, dict) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
+                                              for k, v in state.items()):
+        raise BoxMapError(f"{path}: its state dict is not a mapping of names to tensors")
+    if isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not 0 < float(gamma) <= 64:
+        raise BoxMapError(f"{path}: gamma_px must be a number in (0, 64], got {gamma!r:.40}")
+    if not cfg and "hyper_parameters" in blob:
+        cfg = _legacy_net_config(path, state)
+    return _net_kwargs(path, cfg), state, float(gamma)
+
+
+def _net_kwargs(path: Path, cfg) -> dict:
+    """The stored net config as BoxMapNet keyword arguments: known names, values of the defaults' types,
+    numbers within :data:`MAX_SIZE` (so that building it, even on the meta device, stays cheap)."""
+    if isinstance(cfg, DictConfig):
+        cfg = OmegaConf.to_container(cfg)
+    if not isinstance(cfg, dict):
+        raise BoxMapError(f"{path}: net config must be a mapping, got {type(cfg).__name__}")
+    params = inspect.signature(BoxMapNet).parameters
+    out = {}
+    for k, v in cfg.items():
+        if k == "_target_":
+            continue
+        if k not in params:
+            raise BoxMapError(f"{path}: unknown net config key {k!r}")
+        default = params[k].default
+        kinds = (list, tuple) if isinstance(default, (list, tuple)) else (type(default),)
+        if isinstance(default, float):
+            kinds = (int, float)
+        seq = list(v) if isinstance(v, (list, tuple, ListConfig)) else [v]
+        if (not isinstance(v, kinds) and not isinstance(v, ListConfig)) or len(seq) > 16 or not all(
+            isinstance(x, (str, int, float)) and (isinstance(x, str) or abs(x) <= MAX_SIZE) for x in seq
+        ) or (isinstance(v, bool) != isinstance(default, bool)):
+            raise BoxMapError(f"{path}: net config {k}={v!r:.60} is not a plausible value")
+        out[k] = v
+    est = _parameter_estimate({**{k: p.default for k, p in params.items()}, **out})
+    if est > MAX_PARAMETERS:
+        raise BoxMapError(f"{path}: net config asks for about {est:.2g} parameters "
+                          f"(at most {MAX_PARAMETERS:.0e})")
+    return out
+
+
+def _parameter_estimate(kw: dict) -> float:
+    """Roughly how many parameters ``BoxMapNet(**kw)`` has (transformer layers, backbone convolutions,
+    queries, positional embeddings): a bound to refuse absurd configs before allocating them."""
+    d, f = float(kw["d_model"]), float(kw["dim_feedforward"])
+    layers = float(kw["num_encoder_layers"]) + float(kw["num_decoder_layers"])
+    chans = [float(kw["in_channels"]), *map(float, kw["backbone_channels"])]
+    conv = sum(9 * a * b for a, b in zip(chans, chans[1:], strict=False))
+    return layers * (8 * d * d + 2 * d * f) + 2 * conv + float(kw["num_queries"]) * d + 2 * float(
+        kw["input_size"]) * d
+
+
+def state_mismatch(expected: dict, found: dict) -> str | None:
+    """The first difference between two state dicts (name -> tensor): a missing or unexpected tensor, or
+    one of another shape (``name: expected (..), found (..)``); None when they fit."""
+    for name, t in expected.items():
+        if name not in found:
+            return f"missing tensor {name!r}, expected shape {tuple(t.shape)}"
+        if tuple(found[name].shape) != tuple(t.shape):
+            return f"tensor {name!r}: expected shape {tuple(t.shape)}, found {tuple(found[name].shape)}"
+    extra = [k for k in found if k not in expected]
+    return f"unexpected tensor {extra[0]!r} of shape {tuple(found[extra[0]].shape)}" if extra else None
 
 
 def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[str]:
@@ -121,6 +202,9 @@ def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[s
             dst[:k] = src[:k]
             state[name] = dst
             resized.append(name)
+    problem = state_mismatch(own, state)
+    if problem:
+        raise RuntimeError(problem)
     net.load_state_dict(state)
     return resized
 
@@ -134,11 +218,11 @@ def _legacy_net_config(path: Path, state: dict) -> dict:
     if not small.is_file():
         raise BoxMapError(f"{path}: checkpoint has no net_config hyper-parameter; cannot rebuild the net")
     cfg = {k: v for k, v in yaml.safe_load(small.read_text())["net"].items() if k != "_target_"}
-    if "query_embed.weight" in state:
+    if "query_embed.weight" in state and state["query_embed.weight"].ndim:
         cfg["num_queries"] = int(state["query_embed.weight"].shape[0])
-    door = sorted((int(k.split(".")[3]), k) for k in state
-                  if k.startswith("door_head.box_embed.layers.") and k.endswith(".weight"))
-    if door and int(state[door[-1][1]].shape[0]) == 2:
+    door = sorted((int(k.split(".")[3]), k) for k in state if k.startswith("door_head.box_embed.layers.")
+                  and k.endswith(".weight") and k.split(".")[3].isdigit())
+    if door and state[door[-1][1]].ndim and int(state[door[-1][1]].shape[0]) == 2:
         cfg["door_max_offset"] = 0.0
     return cfg
 
@@ -146,8 +230,8 @@ def _legacy_net_config(path: Path, state: dict) -> dict:
 def export_weights(ckpt: str | Path, out: str | Path, card: dict | None = None) -> Path:
     """Write a weights-only file from a Lightning checkpoint (net config, state dict, gamma, a card)."""
     net, gamma = load_net(ckpt)
-    blob = torch.load(ckpt, map_location="cpu", weights_only=False)
-    cfg = {k: v for k, v in dict(blob["hyper_parameters"]["net_config"]).items() if k != "_target_"}
+    blob = torch_load(ckpt)
+    cfg = _parts(Path(ckpt), blob)[0]
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     torch.save(
@@ -157,7 +241,7 @@ def export_weights(ckpt: str | Path, out: str | Path, card: dict | None = None) 
             "net": cfg,
             "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
             "gamma_px": gamma,
-            "card": dict(card or {}, global_step=int(blob.get("global_step", 0))),
+            "card": dict(card or {}, global_step=blob.get("global_step", 0)),
         },
         out,
     )

@@ -19,7 +19,9 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
 from boxmap.mapping.predictors import ModelPredictor
+from boxmap.model.safe_load import unsafe_allowed
 from boxmap.model.weights import Predictor
+from boxmap.training.checkpoints import check_fits, checkpoint_of
 from boxmap.world.plans import load_plans
 
 
@@ -46,8 +48,9 @@ def train(cfg: DictConfig) -> dict[str, float]:
     if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
         torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)
+    resumed = checkpoint_of(ckpt) if ckpt is not None else None
     if ckpt is not None:
-        step = int(torch.load(ckpt, map_location="cpu", weights_only=False).get("global_step", 0))
+        step = int(resumed["global_step"])
         if step >= int(cfg.trainer.max_steps):
             with open_dict(cfg):
                 cfg.trainer.max_steps = step + int(cfg.trainer.max_steps)
@@ -64,6 +67,8 @@ def train(cfg: DictConfig) -> dict[str, float]:
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     net_config = {k: v for k, v in model_cfg.pop("net").items() if k != "_target_"}  # else Hydra builds it
     module = hydra.utils.instantiate(model_cfg, net=net, criterion=criterion, net_config=net_config)
+    if resumed is not None:
+        check_fits(ckpt, resumed, module)
 
     loggers = _instantiate_list(cfg.get("logger"))
     callbacks = _instantiate_list(cfg.get("callbacks"))
@@ -75,7 +80,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
             lg.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
     run_dir = Path(cfg.paths.run_dir)
     print(f"run directory: {run_dir}  (tensorboard --logdir {run_dir})")
-    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt, weights_only=not unsafe_allowed())
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if v.numel() == 1}
     if cfg.get("test"):
         trainer.test(module, datamodule=datamodule)

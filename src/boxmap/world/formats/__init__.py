@@ -27,43 +27,53 @@ from boxmap.errors import FormatError
 from boxmap.geometry.rectangles import decompose_region
 from boxmap.world.floorplan import Floorplan
 from boxmap.world.formats import houseexpo, houseganpp, native, r2v, rplan_png
-from boxmap.world.formats.common import load_json
+from boxmap.world.formats.common import load_json, parse_json
 from boxmap.world.formats.openings import door_box, find_openings
 
 FORMATS: dict[str, dict] = {
-    "native": {"extensions": (".json",), "read": native.read, "write": native.write},
-    "houseexpo": {"extensions": (".json",), "read": houseexpo.read, "write": houseexpo.write},
-    "houseganpp": {"extensions": (".json",), "read": houseganpp.read, "write": None},
-    "rplan-png": {"extensions": (".png",), "read": rplan_png.read, "write": None},
-    "r2v": {"extensions": (".txt",), "read": r2v.read, "write": None},
+    "native": {"extensions": (".json",), "read": native.read, "loads": native.loads, "write": native.write},
+    "houseexpo": {
+        "extensions": (".json",), "read": houseexpo.read, "loads": houseexpo.loads, "write": houseexpo.write
+    },
+    "houseganpp": {
+        "extensions": (".json",), "read": houseganpp.read, "loads": houseganpp.loads, "write": None
+    },
+    "rplan-png": {"extensions": (".png",), "read": rplan_png.read, "loads": rplan_png.loads, "write": None},
+    "r2v": {"extensions": (".txt",), "read": r2v.read, "loads": r2v.loads, "write": None},
 }
-"""Format name -> ``{"extensions", "read", "write"}`` (``write`` is None for read-only formats)."""
+"""Format name -> ``{"extensions", "read", "loads", "write"}``: ``read(path)``, ``loads(bytes, path)`` (the
+same reader on a file's contents), ``write`` (None for read-only formats)."""
 
 WRITE_FORMATS = tuple(k for k, v in FORMATS.items() if v["write"] is not None)
 PLAN_SUFFIXES = frozenset(e for v in FORMATS.values() for e in v["extensions"])
 """File extensions that may hold a plan (what a folder of plans is filtered by)."""
 
 
-def detect_format(path) -> str:
-    """The format name of ``path`` by extension and, for JSON, by content."""
+def detect_format(path, data: bytes | None = None) -> str:
+    """The format name of ``path`` by extension and, for JSON, by content (``data``: the file's bytes, read
+    from ``path`` when not given)."""
     ext = Path(path).suffix.lower()
     if ext == ".png":
         return "rplan-png"
     if ext == ".txt":
         return "r2v"
     if ext == ".json":
-        data = load_json(path)
-        if native.is_native(data):
-            return "native"
-        if houseexpo.is_houseexpo(data):
-            return "houseexpo"
-        if houseganpp.is_houseganpp(data):
-            return "houseganpp"
-        keys = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
-        raise FormatError(path, f"unknown JSON floorplan format (keys {keys})")
-    if not Path(path).exists():
+        return json_format(load_json(path) if data is None else parse_json(data, path), path)
+    if data is None and not Path(path).exists():
         raise FormatError(path, "no such file")
     raise FormatError(path, f"unknown floorplan format (extension {ext or 'none'!r}; known: .json .png .txt)")
+
+
+def json_format(data, path="<json>") -> str:
+    """The format name of parsed JSON floorplan ``data`` by its keys."""
+    if native.is_native(data):
+        return "native"
+    if houseexpo.is_houseexpo(data):
+        return "houseexpo"
+    if houseganpp.is_houseganpp(data):
+        return "houseganpp"
+    keys = sorted(data)[:8] if isinstance(data, dict) else type(data).__name__
+    raise FormatError(path, f"unknown JSON floorplan format (keys {keys})")
 
 
 def read_plan(path, format: str | None = None, **kw) -> Floorplan:
@@ -72,6 +82,15 @@ def read_plan(path, format: str | None = None, **kw) -> Floorplan:
     if fmt not in FORMATS:
         raise FormatError(path, f"unknown format {fmt!r} (known: {', '.join(FORMATS)})")
     return FORMATS[fmt]["read"](path, **kw)
+
+
+def loads_plan(data: bytes, path, format: str | None = None, **kw) -> Floorplan:
+    """:func:`read_plan` of a file's bytes: ``path`` (its extension) picks the format and names it in
+    messages; nothing is read from disk."""
+    fmt = format or detect_format(path, bytes(data))
+    if fmt not in FORMATS:
+        raise FormatError(path, f"unknown format {fmt!r} (known: {', '.join(FORMATS)})")
+    return FORMATS[fmt]["loads"](data, path, **kw)
 
 
 def write_plan(plan: Floorplan, path, format: str = "native", **kw) -> Path:
@@ -92,6 +111,8 @@ __all__ = [
     "detect_format",
     "door_box",
     "find_openings",
+    "json_format",
+    "loads_plan",
     "read_plan",
     "write_plan",
 ]

@@ -11,19 +11,44 @@ from boxmap.errors import FloorplanError, FormatError
 from boxmap.world.floorplan import Floorplan
 
 
-def load_json(path) -> object:
-    """Parse a JSON file, turning every failure into :class:`FormatError`."""
+def read_bytes(path) -> bytes:
+    """The bytes of the file ``path``; :class:`FormatError` when it is missing or unreadable."""
     p = Path(path)
     if not p.is_file():
         raise FormatError(path, "no such file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise FormatError(path, f"cannot read file: {e}") from None
+        return p.read_bytes()
+    except OSError as e:
+        raise FormatError(path, f"cannot read file: {e.strerror or e}") from None
+
+
+def decode_text(data: bytes | str, path) -> str:
+    """``data`` as UTF-8 text; :class:`FormatError` when it is not."""
+    if isinstance(data, str):
+        return data
+    try:
+        return bytes(data).decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise FormatError(path, f"cannot read as UTF-8 text: {e}") from None
+
+
+def parse_json(data: bytes | str, path="<bytes>") -> object:
+    """Parse JSON text or bytes; every failure (bad syntax, bad encoding, numbers of more than 4300 digits,
+    nesting too deep) is a :class:`FormatError` naming ``path``."""
+    text = decode_text(data, path)
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
         raise FormatError(path, f"invalid JSON: {e}") from None
+    except ValueError as e:  # int() limit on huge numbers
+        raise FormatError(path, f"invalid JSON: {e}") from None
+    except RecursionError:
+        raise FormatError(path, "invalid JSON: nested too deeply") from None
+
+
+def load_json(path) -> object:
+    """Parse a JSON file, turning every failure into :class:`FormatError`."""
+    return parse_json(read_bytes(path), path)
 
 
 def require(path, data: dict, key: str, kind: type | tuple[type, ...], where: str = "") -> object:

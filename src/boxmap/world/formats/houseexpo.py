@@ -47,7 +47,7 @@ import numpy as np
 from boxmap.errors import FormatError
 from boxmap.geometry.rectangles import iou
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import load_json, numbers, require
+from boxmap.world.formats.common import load_json, numbers, parse_json, require
 from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "houseexpo"
@@ -81,6 +81,11 @@ def read(
         max_boxes=max_boxes,
         min_box=min_box,
     )
+
+
+def loads(data: bytes | str, path="<bytes>", **kw) -> Floorplan:
+    """:func:`read` of a file's contents (``path`` names it in messages; ``kw`` as for :func:`read`)."""
+    return from_dict(parse_json(data, path), path, **kw)
 
 
 def from_dict(

@@ -26,7 +26,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import load_json, numbers, require
+from boxmap.world.formats.common import load_json, numbers, parse_json, require
 from boxmap.world.formats.labels import plan_from_labels
 from boxmap.world.formats.rplan_png import DEFAULT_PIXEL_SIZE
 
@@ -60,6 +60,11 @@ def read(
 ) -> Floorplan:
     """Read a House-GAN++ JSON file into a :class:`Floorplan` (see the module docstring)."""
     return from_dict(load_json(path), path, pixel_size, max_boxes, min_box, min_room_area)
+
+
+def loads(data: bytes | str, path="<bytes>", **kw) -> Floorplan:
+    """:func:`read` of a file's contents (``path`` names it in messages; ``kw`` as for :func:`read`)."""
+    return from_dict(parse_json(data, path), path, **kw)
 
 
 def from_dict(

@@ -21,7 +21,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Box, Door, Floorplan, Room
-from boxmap.world.formats.common import build_plan, load_json, numbers, require
+from boxmap.world.formats.common import build_plan, load_json, numbers, parse_json, require
 
 FORMAT_NAME = "boxmap-floorplan"
 VERSION = 1
@@ -124,3 +124,8 @@ def _box(path, raw, what: str) -> Box:
 def read(path) -> Floorplan:
     """Read a BoxMap JSON floorplan; :class:`FormatError` for anything that is not a valid one."""
     return from_dict(load_json(path), path)
+
+
+def loads(data: bytes | str, path="<bytes>") -> Floorplan:
+    """:func:`read` of a file's contents (``path`` names it in messages)."""
+    return from_dict(parse_json(data, path), path)

@@ -34,6 +34,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
+from boxmap.world.formats.common import decode_text, read_bytes
 from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "r2v"
@@ -51,13 +52,12 @@ Element = tuple[float, float, float, float, str]
 
 def parse(path) -> list[Element]:
     """The elements of an R2V file as ``(x1, y1, x2, y2, category)``; :class:`FormatError` if malformed."""
-    p = Path(path)
-    if not p.is_file():
-        raise FormatError(path, "no such file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise FormatError(path, f"cannot read file as text: {e}") from None
+    return parse_text(read_bytes(path), path)
+
+
+def parse_text(data: bytes | str, path="<bytes>") -> list[Element]:
+    """:func:`parse` of a file's contents (``path`` names it in messages)."""
+    text = decode_text(data, path)
     out = []
     for n, line in enumerate(text.splitlines(), 1):
         if not line.strip():
@@ -93,7 +93,23 @@ def read(
 ) -> Floorplan:
     """Read an R2V text file into a :class:`Floorplan`: parse, validate (walls, scale, size), rasterise,
     then build (see the module docstring)."""
-    walls, doors, room_labels = _split(path, parse(path))
+    return loads(read_bytes(path), path, pixel_size, door_width, resolution, wall_thickness, min_room_area,
+                 max_boxes, min_box)
+
+
+def loads(
+    data: bytes | str,
+    path="<bytes>",
+    pixel_size: float | None = None,
+    door_width: float = DEFAULT_DOOR_WIDTH,
+    resolution: float = 0.05,
+    wall_thickness: float = 0.15,
+    min_room_area: float = 0.5,
+    max_boxes: int = 8,
+    min_box: float = 0.3,
+) -> Floorplan:
+    """:func:`read` of a file's contents (``path`` names it in messages)."""
+    walls, doors, room_labels = _split(path, parse_text(data, path))
     scale, scale_from, door_len = _scale(path, doors, pixel_size, door_width)
     frame = _frame(path, walls + doors, scale, float(resolution))
     thick = max(1, int(round(wall_thickness / frame.res)))

@@ -26,6 +26,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
+from boxmap.world.formats.common import read_bytes
 from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "rplan-png"
@@ -50,13 +51,24 @@ CATEGORIES = {
 EXTERNAL, EXTERIOR_WALL, FRONT_DOOR, INTERIOR_WALL, INTERIOR_DOOR = 13, 14, 15, 16, 17
 
 
+MAX_PIXELS = 4096 * 4096
+"""Largest image a reader decodes (RPLAN images are 256 x 256): a bigger one is refused, not allocated."""
+
+
 def load_image(path) -> np.ndarray:
     """The BGRA image, or :class:`FormatError`."""
-    p = Path(path)
-    if not p.is_file():
-        raise FormatError(path, "no such file")
-    data = np.fromfile(str(p), dtype=np.uint8)
-    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+    return decode_image(read_bytes(path), path)
+
+
+def decode_image(data: bytes, path="<bytes>") -> np.ndarray:
+    """The BGRA image of a PNG file's bytes, or :class:`FormatError` naming ``path``."""
+    buf = np.frombuffer(bytes(data), dtype=np.uint8)
+    img = None
+    if buf.size:
+        try:
+            img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        except cv2.error as e:  # e.g. a header announcing more pixels than OpenCV allows
+            raise FormatError(path, f"not a readable image ({str(e).strip().splitlines()[-1]})") from None
     if img is None:
         raise FormatError(path, "not a readable image")
     if img.ndim != 3 or img.shape[2] != 4:
@@ -64,6 +76,8 @@ def load_image(path) -> np.ndarray:
         raise FormatError(path, f"an RPLAN image has 4 channels (RGBA), this one is {shape}")
     if img.dtype != np.uint8:
         raise FormatError(path, f"an RPLAN image is 8-bit, this one is {img.dtype}")
+    if img.shape[0] * img.shape[1] > MAX_PIXELS:
+        raise FormatError(path, f"image of {img.shape[1]} x {img.shape[0]} px is too large for a floorplan")
     return img
 
 
@@ -75,9 +89,25 @@ def read(
     min_room_area: float = 0.5,
 ) -> Floorplan:
     """Read a raw RPLAN PNG into a :class:`Floorplan` (see the module docstring)."""
+    return from_image(load_image(path), path, pixel_size, max_boxes, min_box, min_room_area)
+
+
+def loads(data: bytes, path="<bytes>", **kw) -> Floorplan:
+    """:func:`read` of a file's bytes (``path`` names it in messages; ``kw`` as for :func:`read`)."""
+    return from_image(decode_image(data, path), path, **kw)
+
+
+def from_image(
+    img: np.ndarray,
+    path="<image>",
+    pixel_size: float = DEFAULT_PIXEL_SIZE,
+    max_boxes: int = 8,
+    min_box: float = 0.3,
+    min_room_area: float = 0.5,
+) -> Floorplan:
+    """A :class:`Floorplan` of a decoded BGRA RPLAN image (see the module docstring)."""
     if not pixel_size > 0:
         raise ValueError(f"pixel_size must be positive, got {pixel_size}")
-    img = load_image(path)
     b, g = img[..., 0].astype(np.int64), img[..., 1].astype(np.int64)
     room_px = (g <= 12) & (b > 0)
     ids = sorted(int(v) for v in np.unique(b[room_px]))
