@@ -45,7 +45,10 @@ def run_hydra(main: Callable[[], object], config: str) -> int:
     try:
         main()
     except HydraException as e:
-        print(f"error: {config}: {hydra_problem(e)}", file=sys.stderr)
+        if isinstance(e.__cause__, BoxMapError):  # raised by a _target_ Hydra built: it names its file
+            print(f"error: {e.__cause__}", file=sys.stderr)
+        else:
+            print(f"error: {config}: {hydra_problem(e)}", file=sys.stderr)
         return 2
     return 0
 

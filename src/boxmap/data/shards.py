@@ -30,6 +30,7 @@ is untruncated (±64 px), any ``gamma_px`` up to 64 can be asked for at load tim
 from __future__ import annotations
 
 import hashlib
+import io
 import itertools
 import json
 import os
@@ -127,8 +128,12 @@ def decode_shard(arrays, gamma_px: float, path: str | Path = "<shard>") -> list[
         ro, do = np.asarray(arrays["room_offsets"]), np.asarray(arrays["door_offsets"])
         rb, ri = np.asarray(arrays["room_boxes"]), np.asarray(arrays["room_ids"])
         db, dr = np.asarray(arrays["door_boxes"]), np.asarray(arrays["door_rooms"])
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as e:  # a damaged member
-        raise FormatError(path, f"corrupt shard ({e})") from e
+    except (ValueError, TypeError, OSError, EOFError, zipfile.BadZipFile) as e:  # a damaged member
+        raise FormatError(path, f"corrupt shard ({str(e)[:120]})") from None
+    ints, floats = (inp, pose, plan_id, ro, do, ri, dr), (rb, db)
+    if inp.ndim != 4 or ri.ndim != 1 or not all(a.dtype.kind in "iub" for a in ints) or not all(
+            a.dtype.kind in "iuf" for a in floats):
+        raise FormatError(path, "not a BoxMap shard: arrays of the wrong rank or type")
     n = len(inp)
     ok = (
         inp.ndim == 4 and inp.shape[1] == 2 and sdf.shape == (n, *inp.shape[2:]) and tsdf.shape == sdf.shape
@@ -136,8 +141,11 @@ def decode_shard(arrays, gamma_px: float, path: str | Path = "<shard>") -> list[
         and rb.ndim == 2 and rb.shape[1] == 4 and len(ri) == len(rb) == ro[-1]
         and db.ndim == 2 and db.shape[1] == 4 and dr.shape == (len(db), 2) and len(db) == do[-1]
     )
-    if not ok:
+    if not ok or np.any(np.diff(ro) < 0) or np.any(np.diff(do) < 0) or ro[0] != 0 or do[0] != 0:
         raise FormatError(path, "inconsistent array shapes in shard")
+    if not (np.isfinite(sdf).all() and np.isfinite(tsdf).all() and np.isfinite(rb).all()
+            and np.isfinite(db).all()):
+        raise FormatError(path, "shard holds NaN or infinite values")
     inp = inp.astype(np.float32)
     samples = []
     for i in range(n):
@@ -156,16 +164,18 @@ def decode_shard(arrays, gamma_px: float, path: str | Path = "<shard>") -> list[
     return samples
 
 
-def load_arrays(path: str | Path) -> dict[str, np.ndarray]:
-    """Every array of a shard file, read now; any damage -> :class:`FormatError` naming the file."""
+def load_arrays(path: str | Path, data: bytes | None = None) -> dict[str, np.ndarray]:
+    """Every array of a shard file (``data``: its bytes, ``path`` naming it), read now; any damage ->
+    :class:`FormatError` naming the file."""
     path = Path(path)
-    if not path.is_file():
+    if data is None and not path.is_file():
         raise FormatError(path, "shard file missing")
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with np.load(path if data is None else io.BytesIO(data), allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
-        raise FormatError(path, f"corrupt shard ({type(e).__name__}: {e})") from e
+    except (ValueError, OSError, EOFError, KeyError, TypeError, AttributeError, IndexError, OverflowError,
+            MemoryError, RuntimeError, NotImplementedError, zipfile.BadZipFile, zlib.error) as e:
+        raise FormatError(path, f"corrupt shard ({type(e).__name__}: {str(e)[:120]})") from None
 
 
 # --- writing -------------------------------------------------------------------------------------------
@@ -235,10 +245,19 @@ def read_manifest(folder: str | Path) -> dict:
         raise FormatError(folder, "no such shard folder (build one with python -m data_pipeline.build)")
     if not path.is_file():
         raise FormatError(path, "missing: not a finished shard folder (python -m data_pipeline.build)")
+    m = parse_manifest(path.read_bytes(), path)
+    for s in m["shards"]:
+        if not (folder / s["file"]).is_file():
+            raise FormatError(folder / s["file"], f"shard file missing (listed in {MANIFEST})")
+    return m
+
+
+def parse_manifest(data: bytes, path: str | Path = MANIFEST) -> dict:
+    """The checked manifest of a ``manifest.json``'s bytes (format, shard list, counts)."""
     try:
-        m = json.loads(path.read_text())
-    except (ValueError, UnicodeDecodeError) as e:
-        raise FormatError(path, f"not valid JSON ({e})") from e
+        m = json.loads(data.decode("utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError) as e:
+        raise FormatError(path, f"not valid JSON ({str(e)[:120]})") from None
     if not isinstance(m, dict) or m.get("format") != FORMAT:
         raise FormatError(path, f"not a {FORMAT} manifest")
     if m.get("format_version") != FORMAT_VERSION:
@@ -256,12 +275,10 @@ def read_manifest(folder: str | Path) -> dict:
             total += int(s["samples"])
         if int(m["counts"]["samples"]) != total or int(m["counts"]["shards"]) != len(shards):
             raise TypeError("counts disagree with the shard list")
-        float(m["gamma_px"])
-    except (TypeError, KeyError, ValueError) as e:
-        raise FormatError(path, f"malformed manifest: {e}") from e
-    for s in shards:
-        if not (folder / s["file"]).is_file():
-            raise FormatError(folder / s["file"], f"shard file missing (listed in {MANIFEST})")
+        if not 0 < float(m["gamma_px"]) <= 64:
+            raise ValueError(f"gamma_px {m['gamma_px']!r} outside (0, 64]")
+    except (TypeError, KeyError, ValueError, OverflowError) as e:
+        raise FormatError(path, f"malformed manifest: {str(e)[:160]}") from None
     return m
 
 

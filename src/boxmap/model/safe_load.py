@@ -18,6 +18,7 @@ import io
 import os
 import pathlib
 import pickle
+import re
 import sys
 import typing
 import zipfile
@@ -36,7 +37,7 @@ UNSAFE_ENV = "BOXMAP_UNSAFE_LOAD"
 SAFE_GLOBALS: tuple = (
     DictConfig, ListConfig, ContainerMetadata, Metadata,
     AnyNode, BooleanNode, BytesNode, FloatNode, IntegerNode, PathNode, StringNode,
-    typing.Any, collections.defaultdict,
+    typing.Any, collections.defaultdict, dict, list, tuple, set, int, float, str, bool, bytes,
     pathlib.Path, pathlib.PosixPath, pathlib.PurePosixPath, pathlib.WindowsPath, pathlib.PureWindowsPath,
 )
 """Types besides tensors and plain containers that checkpoints may hold; rebuilding them runs no code of
@@ -98,9 +99,11 @@ def _short(e: Exception) -> str:
 
 
 def _refused_what(message: str) -> str:
-    """What torch's weights-only unpickler refused, from its message (``GLOBAL os.system``, ...)."""
-    for line in message.splitlines():
-        line = line.strip()
-        if line.startswith(("Unsupported global", "Unsupported operand", "Trying to")):
-            return f"the file needs more than tensors to load ({line.split('. ')[0].rstrip('.')})"[:220]
-    return "the file needs more than tensors to load (a weights-only load does not allow it)"
+    """What torch's weights-only unpickler refused, from its message (``posix.system``, an opcode, ...)."""
+    found = re.search(r"GLOBAL ([\w.]+)", message)
+    if found:
+        return f"the file asks to call {found.group(1)}, which a weights-only load does not allow"
+    op = re.search(r"Unsupported operand (\d+)", message)
+    if op:
+        return f"the file is a pickle with opcode {op.group(1)}, which a weights-only load does not allow"
+    return "the file needs more than tensors to load, which a weights-only load does not allow"

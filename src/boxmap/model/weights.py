@@ -112,8 +112,10 @@ def _parts(path: Path, blob) -> tuple[dict, dict, float]:
         raise BoxMapError(f"{path}: not a BoxMap weights file or checkpoint (holds a {type(blob).__name__})")
     if blob.get("format") == "boxmap-weights":
         cfg, state, gamma = blob.get("net"), blob.get("state_dict"), blob.get("gamma_px", GAMMA_PX)
-    elif isinstance(blob.get("state_dict"), dict) and isinstance(blob.get("hyper_parameters"), dict):
+    elif isinstance(blob.get("state_dict"), dict) and isinstance(blob.get("hyper_parameters"),
+                                                                  (dict, DictConfig)):
         hp = blob["hyper_parameters"]
+        hp = OmegaConf.to_container(hp) if isinstance(hp, DictConfig) else hp
         state = {k[4:]: v for k, v in blob["state_dict"].items()
                  if isinstance(k, str) and k.startswith("net.")}
         cfg, gamma = hp.get("net_config"), hp.get("gamma_px", GAMMA_PX)
@@ -188,7 +190,8 @@ def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[s
     differ in number: the first ``min(M_src, M)`` rows are copied, further queries keep their
     initialisation (warm-starting a net with more queries). Returns the names resized that way.
 
-    Raises ``RuntimeError`` (as ``load_state_dict``) on missing/unexpected keys or other shape mismatches.
+    Raises ``RuntimeError`` naming the first missing, unexpected or differently shaped tensor
+    (:func:`state_mismatch`).
     """
     own = net.state_dict()
     state = dict(state)
@@ -196,8 +199,8 @@ def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[s
     for name in QUERY_PARAMS:
         if name in state and name in own and state[name].shape != own[name].shape:
             src, dst = state[name], own[name].clone()
-            if src.shape[1:] != dst.shape[1:]:
-                raise RuntimeError(f"size mismatch for {name}: {tuple(src.shape)} vs {tuple(dst.shape)}")
+            if src.shape[1:] != dst.shape[1:]:  # not a query-count difference: reported below
+                continue
             k = min(src.shape[0], dst.shape[0])
             dst[:k] = src[:k]
             state[name] = dst

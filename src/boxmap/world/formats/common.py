@@ -3,8 +3,11 @@ failure a :class:`~boxmap.errors.FormatError` naming the file."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+import sys
 from pathlib import Path
 
 from boxmap.errors import FloorplanError, FormatError
@@ -81,3 +84,23 @@ def build_plan(path, rooms, doors=(), name: str = "", meta: dict | None = None) 
         return Floorplan(tuple(rooms), tuple(doors), name, dict(meta or {}))
     except FloorplanError as e:
         raise FormatError(path, f"not a valid floorplan: {e}") from None
+
+
+@contextlib.contextmanager
+def native_stderr_muted():
+    """File descriptor 2 sent to /dev/null for the block: libpng and OpenCV print their own complaints
+    about a damaged image there, and the reader's one error line says it instead."""
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # no file behind sys.stderr: nothing native to mute
+        yield
+        return
+    sys.stderr.flush()
+    saved, devnull = os.dup(fd), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)

@@ -26,7 +26,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats.common import read_bytes
+from boxmap.world.formats.common import native_stderr_muted, read_bytes
 from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "rplan-png"
@@ -66,7 +66,8 @@ def decode_image(data: bytes, path="<bytes>") -> np.ndarray:
     img = None
     if buf.size:
         try:
-            img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+            with native_stderr_muted():
+                img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
         except cv2.error as e:  # e.g. a header announcing more pixels than OpenCV allows
             raise FormatError(path, f"not a readable image ({str(e).strip().splitlines()[-1]})") from None
     if img is None:
