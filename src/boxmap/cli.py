@@ -45,12 +45,22 @@ def run_hydra(main: Callable[[], object], config: str) -> int:
     try:
         main()
     except HydraException as e:
-        if isinstance(e.__cause__, BoxMapError):  # raised by a _target_ Hydra built: it names its file
-            print(f"error: {e.__cause__}", file=sys.stderr)
+        if boxmap_error_of(e) is not None:  # raised by a _target_ Hydra built: it names its file
+            print(f"error: {boxmap_error_of(e)}", file=sys.stderr)
         else:
             print(f"error: {config}: {hydra_problem(e)}", file=sys.stderr)
         return 2
     return 0
+
+
+def boxmap_error_of(e: BaseException) -> BoxMapError | None:
+    """The :class:`BoxMapError` behind ``e`` (``e`` itself or its chain of causes), or None."""
+    seen = 0
+    while e is not None and seen < 16:
+        if isinstance(e, BoxMapError):
+            return e
+        e, seen = e.__cause__ or e.__context__, seen + 1
+    return None
 
 
 def hydra_problem(e: BaseException) -> str:

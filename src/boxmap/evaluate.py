@@ -40,6 +40,7 @@ from __future__ import annotations
 import sys
 
 import hydra
+from hydra.errors import HydraException
 
 from boxmap import cli
 from boxmap.configs import CONF_DIR
@@ -54,6 +55,11 @@ def _hydra_main():
             evaluate(cfg)
         except BoxMapError as err:
             print(f"error: {err}", file=sys.stderr)
+            sys.exit(2)
+        except HydraException as err:  # raised inside a _target_ Hydra built: a BoxMapError is its cause
+            if cli.boxmap_error_of(err) is None:
+                raise
+            print(f"error: {cli.boxmap_error_of(err)}", file=sys.stderr)
             sys.exit(2)
         except FileNotFoundError as err:
             print(f"error: {err.filename}: {err.strerror}", file=sys.stderr)

@@ -23,7 +23,6 @@ from omegaconf import DictConfig
 
 from boxmap import cli
 from boxmap.configs import CONF_DIR
-from boxmap.errors import BoxMapError
 from boxmap.training.run import train
 
 
@@ -31,8 +30,11 @@ from boxmap.training.run import train
 def main(cfg: DictConfig) -> float | None:
     try:
         metrics = train(cfg)
-    except BoxMapError as e:
-        print(f"error: {e}", file=sys.stderr)
+    except Exception as e:  # a BoxMapError, or one raised inside a _target_ Hydra built (its cause)
+        err = cli.boxmap_error_of(e)
+        if err is None:
+            raise
+        print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
     value = metrics.get(cfg.get("optimized_metric") or "", None)
     return value

@@ -44,7 +44,7 @@ def _instantiate_list(node) -> list:
 
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the model described by ``cfg``; return the final metrics."""
-    pl.seed_everything(int(cfg.seed), workers=True)
+    pl.seed_everything(int(cfg.seed), workers=True, verbose=False)  # stderr: errors only
     if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
         torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)

@@ -45,6 +45,10 @@ ICONS = frozenset(
 DEFAULT_DOOR_WIDTH = 0.8
 """Metres taken for the median door when no ``pixel_size`` is given."""
 SHIFT = 4
+MAX_COORD = 1e6
+"""Largest coordinate (source pixels) a line may have."""
+SCALES = (1e-5, 10.0)
+"""Plausible metres per source pixel when the scale comes from the doors."""
 """Fixed-point bits for sub-pixel line ends (cv2 drawing)."""
 Element = tuple[float, float, float, float, str]
 """``(x1, y1, x2, y2, category)`` of one line of the file."""
@@ -75,6 +79,8 @@ def parse_text(data: bytes | str, path="<bytes>") -> list[Element]:
             raise FormatError(path, f"line {n}: coordinates are not numbers: {line.strip()!r:.60}") from None
         if not all(math.isfinite(v) for v in (x1, y1, x2, y2)):
             raise FormatError(path, f"line {n}: non-finite coordinate")
+        if max(abs(x1), abs(y1), abs(x2), abs(y2)) > MAX_COORD:
+            raise FormatError(path, f"line {n}: implausible coordinate (more than {MAX_COORD:g} px)")
         out.append((x1, y1, x2, y2, fields[4].strip()))
     if not out:
         raise FormatError(path, "empty file")
@@ -159,7 +165,11 @@ def _scale(path, doors: list[Element], pixel_size: float | None, door_width: flo
             raise ValueError(f"pixel_size must be positive, got {pixel_size}")
         return float(pixel_size), "parameter", door_len
     if door_len:
-        return door_width / float(np.median(door_len)), "doors", door_len
+        scale = door_width / float(np.median(door_len))
+        if not SCALES[0] <= scale <= SCALES[1]:
+            raise FormatError(path, f"doors of {float(np.median(door_len)):.3g} px give an implausible scale "
+                              f"({scale:.3g} m/px; pass pixel_size)")
+        return scale, "doors", door_len
     raise FormatError(path, "no door lines to infer the scale from; pass pixel_size")
 
 
