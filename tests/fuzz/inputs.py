@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 
 from boxmap.data.shards import encode_shard
 from boxmap.model.boxmap import BoxMapNet
+from boxmap.world.floorplan import Box, Door, Floorplan, Room
 from boxmap.world.formats import houseexpo, native
 from boxmap.world.generate import generate
 
@@ -54,8 +55,14 @@ def native_dict() -> dict:
     return native.to_dict(generate(3, 3))
 
 
+def two_rooms() -> Floorplan:
+    """Two 2 m rooms and a door: a plan small enough to rasterise in a millisecond."""
+    rooms = (Room((Box(0.0, 0.0, 2.0, 2.0),), "bedroom"), Room((Box(2.2, 0.0, 4.0, 2.0),), "kitchen"))
+    return Floorplan(rooms, (Door(Box(1.8, 0.6, 2.4, 1.2), (0, 1)),), "two")
+
+
 def houseexpo_dict() -> dict:
-    return houseexpo.to_dict(generate(3, 3))
+    return houseexpo.to_dict(two_rooms())
 
 
 def houseganpp_dict() -> dict:

@@ -28,8 +28,8 @@ def _shard_file(b: bytes):
 
 READERS = {
     "native": (lambda: inputs.json_damage(inputs.native_dict()), lambda b: native.loads(b, NAME + ".json")),
-    "houseexpo": (lambda: inputs.json_damage(inputs.houseexpo_dict()),
-                  lambda b: houseexpo.loads(b, NAME + ".json")),
+    "houseexpo": (lambda: inputs.json_damage(inputs.houseexpo_dict()),  # a coarse raster: same code, cheaper
+                  lambda b: houseexpo.loads(b, NAME + ".json", resolution=0.2)),
     "houseganpp": (lambda: inputs.json_damage(inputs.houseganpp_dict()),
                    lambda b: houseganpp.loads(b, NAME + ".json")),
     "r2v": (lambda: inputs.text_damage(inputs.R2V_TEXT), lambda b: r2v.loads(b, NAME + ".txt")),
