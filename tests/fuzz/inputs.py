@@ -349,3 +349,55 @@ def blob_damage(valid: dict) -> st.SearchStrategy[dict]:
         return blob
 
     return st.lists(edit, min_size=1, max_size=4).map(apply)
+
+
+# ------------------------------------------------------------------------------------------------------
+# occupancy maps (ROS map YAML + image, bare PGM, ipa ground truth): read from files in a scratch folder
+# ------------------------------------------------------------------------------------------------------
+def map_grid() -> np.ndarray:
+    """A 24 x 32 trinary PGM image: two free rooms in walls, unknown around."""
+    img = np.full((24, 32), 205, np.uint8)
+    img[2:22, 2:30] = 0
+    img[4:20, 4:15] = 254
+    img[4:20, 17:28] = 254
+    img[10:14, 15:17] = 254
+    return img
+
+
+def ros_yaml() -> dict:
+    return {"image": "m.pgm", "resolution": 0.05, "origin": [0.0, 0.0, 0.0], "negate": 0,
+            "occupied_thresh": 0.65, "free_thresh": 0.196, "mode": "trinary"}
+
+
+def pgm_bytes(img: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".pgm", img)
+    assert ok
+    return buf.tobytes()
+
+
+def dump_yaml(tree) -> bytes:
+    import yaml  # deferred: only the map inputs need it
+
+    try:
+        text = yaml.safe_dump(tree, default_flow_style=None)
+    except yaml.YAMLError:
+        text = "image: [unclosed"
+    return text.replace(f"'{HUGE}'", "9" * 5000).replace(HUGE, "9" * 5000).encode()
+
+
+def gray_damage(img: np.ndarray, fmt: str) -> st.SearchStrategy[bytes]:
+    """Byte damage of the encoded image, and valid images of painted, reshaped or re-typed pixels."""
+    h, w = img.shape[:2]
+    enc = png_bytes if fmt == ".png" else pgm_bytes
+    paint = st.tuples(st.integers(0, 255), st.integers(0, h - 1), st.integers(0, w - 1), st.integers(1, h),
+                      st.integers(1, w))
+
+    def apply(edits):
+        out = img.copy()
+        for v, r, c, dh, dw in edits:
+            out[r:r + dh, c:c + dw] = v
+        return enc(out)
+
+    shapes = st.sampled_from([img[:1, :1], img.astype(np.uint16) * 257, np.zeros((1, 1), np.uint8),
+                              np.dstack([img] * 3), np.full_like(img, 255)]).map(png_bytes)
+    return st.one_of(byte_damage(enc(img)), st.lists(paint, min_size=1, max_size=4).map(apply), shapes)

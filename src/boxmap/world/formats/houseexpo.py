@@ -52,6 +52,8 @@ from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "houseexpo"
 DEFAULT_RESOLUTION = 0.05
+MAX_PIXELS = 4e7
+"""Largest raster of the outline a reader makes (a bigger outline is refused, not rasterised)."""
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -97,12 +99,13 @@ def from_dict(
     min_room_area: float = 1.0,
     max_boxes: int = 8,
     min_box: float = 0.3,
+    max_pixels: float = MAX_PIXELS,
 ) -> Floorplan:
     """A :class:`Floorplan` from a parsed HouseExpo dictionary: parse and validate the outline and the
     category boxes, rasterise the free space, segment the rooms, then build (see the module docstring)."""
     verts, cat_boxes = _parse(data, path)
     res = float(resolution)
-    free_mask, origin = _free_space(path, verts, res)
+    free_mask, origin = _free_space(path, verts, res, max_pixels)
     regions = segment_rooms(
         free_mask, res, merge_ratio=merge_ratio, max_door=max_door, min_room_area=min_room_area
     )
@@ -155,7 +158,7 @@ def _parse(data, path):
     return verts, cat_boxes
 
 
-def _free_space(path, verts: np.ndarray, res: float):
+def _free_space(path, verts: np.ndarray, res: float, max_pixels: float = MAX_PIXELS):
     """The outline's free space ``bool [H, W]`` at ``res`` m/px (its largest 4-connected part) and the
     raster's origin; :class:`FormatError` when too large or empty."""
     # deferred: scikit-image is slow to import and only this reader needs it
@@ -166,7 +169,7 @@ def _free_space(path, verts: np.ndarray, res: float):
     oy = float(np.floor((verts[:, 1].min() - margin) / res) * res)
     cols = int(np.ceil((verts[:, 0].max() + margin - ox) / res))
     rows = int(np.ceil((verts[:, 1].max() + margin - oy) / res))
-    if rows * cols > 4e7:
+    if rows * cols > max_pixels:
         raise FormatError(path, f"outline too large to rasterise at {res} m/px ({rows} x {cols} px)")
     # pixel (i, j) is free when its centre ((j + 0.5) res, (i + 0.5) res) is inside the polygon (even-odd
     # rule, so zero-width bridges cancel); cv2.fillPoly would also fill pixels the outline only touches
