@@ -125,8 +125,8 @@ def manifest_dict() -> dict:
     }
 
 
-TINY_NET = dict(backbone_channels=[4, 4, 8, 8], d_model=8, nhead=2, num_encoder_layers=1,
-                num_decoder_layers=1, dim_feedforward=8, num_queries=3, input_size=32)
+TINY_NET = dict(backbone_channels=[4], d_model=8, nhead=2, num_encoder_layers=1, num_decoder_layers=1,
+                dim_feedforward=8, num_queries=2, input_size=16)
 """A BoxMapNet of a few thousand parameters: its weights file is small and quick to load."""
 
 

@@ -116,7 +116,7 @@ def check_reader(name: str, data) -> None:
         assert NAME in str(e) or str(SCRATCH) in str(e), f"{type(e).__name__} does not name the input: {e}"
 
 
-DEEP, HUGE_NUMBER = b"[" * 5000, b'{"verts": ' + b"9" * 5000 + b"}"
+DEEP, HUGE_NUMBER = b"[" * 1200, b'{"verts": ' + b"9" * 5000 + b"}"
 """Always tried besides the drawn inputs: nesting past the recursion limit, a number of 5000 digits."""
 EXAMPLES = {
     **{k: [DEEP, HUGE_NUMBER] for k in ("native", "houseexpo", "houseganpp", "shard-manifest")},
