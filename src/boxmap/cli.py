@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import traceback
 from collections.abc import Callable, Sequence
 
 from boxmap.errors import BoxMapError
@@ -33,24 +34,42 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
 
 def run_hydra(main: Callable[[], object], config: str) -> int:
     """Call a ``@hydra.main`` function; a config that does not compose (a misspelled key or group option,
-    an unparsable override, a failing ``_target_``) ends with one line naming ``config`` and the problem
-    and exit code 2 instead of Hydra's report and exit code 1. ``HYDRA_FULL_ERROR=1`` set by the user keeps
-    Hydra's full tracebacks."""
-    from hydra.errors import HydraException  # deferred: Hydra is only needed by the Hydra entry points
-
+    an unparsable override) ends with one line naming ``config`` and the problem and exit code 2 instead of
+    Hydra's report and exit code 1, as does a :class:`BoxMapError` raised inside a ``_target_`` Hydra
+    builds. ``HYDRA_FULL_ERROR=1`` set by the user keeps Hydra's full tracebacks."""
     if os.environ.get("HYDRA_FULL_ERROR") == "1":
         main()
         return 0
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing its report and exiting 1
     try:
         main()
-    except HydraException as e:
-        if boxmap_error_of(e) is not None:  # raised by a _target_ Hydra built: it names its file
-            print(f"error: {boxmap_error_of(e)}", file=sys.stderr)
-        else:
-            print(f"error: {config}: {hydra_problem(e)}", file=sys.stderr)
+    except Exception as e:  # noqa: BLE001 - only composition errors and BoxMapErrors are reported here
+        line = composition_error(e)
+        if line is None:
+            raise
+        print(f"error: {line if boxmap_error_of(e) is not None else f'{config}: {line}'}", file=sys.stderr)
         return 2
     return 0
+
+
+COMPOSING = ("hydra/_internal/config_loader_impl.py", "hydra/_internal/defaults_list.py",
+             "hydra/core/override_parser/", "hydra/_internal/config_repository.py")
+"""Hydra's files that compose a config: an exception raised through them is a bad config or override."""
+
+
+def composition_error(e: BaseException) -> str | None:
+    """One line for an exception of a config that does not compose (a HydraException, or the ValueError /
+    TypeError Hydra raises for some malformed group overrides) or of a BoxMapError behind ``e``; None for
+    anything else (a bug: its traceback is wanted)."""
+    from hydra.errors import HydraException  # deferred: Hydra is only needed by the Hydra entry points
+
+    err = boxmap_error_of(e)
+    if err is not None:
+        return str(err)
+    frames = [f.filename.replace("\\", "/") for f in traceback.extract_tb(e.__traceback__)]
+    if isinstance(e, HydraException) or any(c in f for f in frames for c in COMPOSING):
+        return hydra_problem(e)
+    return None
 
 
 def boxmap_error_of(e: BaseException) -> BoxMapError | None:
@@ -68,6 +87,8 @@ def hydra_problem(e: BaseException) -> str:
     'traner' (a new key needs a leading +)``."""
     cause = e.__cause__
     lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()] or [type(e).__name__]
+    if not isinstance(e, Exception) or type(e).__module__.startswith("builtins"):
+        lines[0] = f"{type(e).__name__}: {lines[0]}" if lines[0] != type(e).__name__ else lines[0]
     text = lines[0].rstrip(".")
     if "Available options" in str(e):
         k = next(i for i, ln in enumerate(lines) if ln.startswith("Available options"))
