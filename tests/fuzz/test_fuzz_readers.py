@@ -4,6 +4,7 @@ the input, never another exception. Fast: a few hundred inputs per reader; slow:
 from __future__ import annotations
 
 import atexit
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -105,7 +106,8 @@ READERS = {
 FAST_EXAMPLES = {"houseexpo": 40, "rplan-png": 60, "weights": 60, "ros-map": 60}
 """Fast-test examples of the slower readers (the others: :data:`FAST_DEFAULT`)."""
 FAST_DEFAULT = 100
-SLOW_EXAMPLES = 10_000
+SLOW_EXAMPLES = int(os.environ.get("BOXMAP_FUZZ_EXAMPLES", "10000"))
+"""Inputs per reader of the slow tests (the issue's target: 10,000)."""
 
 
 def check_reader(name: str, data) -> None:
