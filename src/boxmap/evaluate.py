@@ -40,7 +40,9 @@ from __future__ import annotations
 import sys
 
 import hydra
+from hydra.errors import HydraException
 
+from boxmap import cli
 from boxmap.configs import CONF_DIR
 from boxmap.errors import BoxMapError
 from boxmap.evaluation.run import evaluate
@@ -54,12 +56,17 @@ def _hydra_main():
         except BoxMapError as err:
             print(f"error: {err}", file=sys.stderr)
             sys.exit(2)
+        except HydraException as err:  # raised inside a _target_ Hydra built: a BoxMapError is its cause
+            if cli.boxmap_error_of(err) is None:
+                raise
+            print(f"error: {cli.boxmap_error_of(err)}", file=sys.stderr)
+            sys.exit(2)
         except FileNotFoundError as err:
             print(f"error: {err.filename}: {err.strerror}", file=sys.stderr)
             sys.exit(2)
 
-    main()
+    return cli.run_hydra(main, "conf/evaluate.yaml")
 
 
 if __name__ == "__main__":
-    _hydra_main()
+    sys.exit(_hydra_main())

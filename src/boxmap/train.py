@@ -24,8 +24,8 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from boxmap import cli
 from boxmap.configs import CONF_DIR
-from boxmap.errors import BoxMapError
 from boxmap.training.interrupts import TrainingInterrupted
 from boxmap.training.run import train
 
@@ -40,18 +40,21 @@ def resume_command(checkpoint) -> str:
 def main(cfg: DictConfig) -> float | None:
     try:
         metrics = train(cfg)
-    except BoxMapError as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(2)
     except TrainingInterrupted as e:
         if e.rank == 0:
             where = (f"saved {e.checkpoint}; resume: {resume_command(shlex.quote(str(e.checkpoint)))}"
                      if e.checkpoint else "no checkpoint saved")
             print(f"interrupted by {e.signal_name} at step {e.step}: {where}", file=sys.stderr, flush=True)
         sys.exit(e.exit_code)
+    except Exception as e:  # a BoxMapError, or one raised inside a _target_ Hydra built (its cause)
+        err = cli.boxmap_error_of(e)
+        if err is None:
+            raise
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
     value = metrics.get(cfg.get("optimized_metric") or "", None)
     return value
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(cli.run_hydra(main, "conf/config.yaml"))

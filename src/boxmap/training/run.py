@@ -20,7 +20,9 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
 from boxmap.mapping.predictors import ModelPredictor
+from boxmap.model.safe_load import unsafe_allowed
 from boxmap.model.weights import Predictor
+from boxmap.training.checkpoints import check_fits, checkpoint_of
 from boxmap.training.interrupts import InterruptCheckpoint, TrainingInterrupted
 from boxmap.training.threads import set_training_threads
 from boxmap.world.plans import load_plans
@@ -45,13 +47,14 @@ def _instantiate_list(node) -> list:
 
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the model described by ``cfg``; return the final metrics."""
-    pl.seed_everything(int(cfg.seed), workers=True)
+    pl.seed_everything(int(cfg.seed), workers=True, verbose=False)  # stderr: errors only
     set_training_threads(cfg.get("torch_threads", "auto"), int(cfg.data.get("num_workers", 0) or 0))
     if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
         torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)
+    resumed = checkpoint_of(ckpt) if ckpt is not None else None
     if ckpt is not None:
-        step = int(torch.load(ckpt, map_location="cpu", weights_only=False).get("global_step", 0))
+        step = int(resumed["global_step"])
         if step >= int(cfg.trainer.max_steps):
             with open_dict(cfg):
                 cfg.trainer.max_steps = step + int(cfg.trainer.max_steps)
@@ -68,6 +71,8 @@ def train(cfg: DictConfig) -> dict[str, float]:
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     net_config = {k: v for k, v in model_cfg.pop("net").items() if k != "_target_"}  # else Hydra builds it
     module = hydra.utils.instantiate(model_cfg, net=net, criterion=criterion, net_config=net_config)
+    if resumed is not None:
+        check_fits(ckpt, resumed, module)
 
     loggers = _instantiate_list(cfg.get("logger"))
     callbacks = _instantiate_list(cfg.get("callbacks"))
@@ -98,7 +103,7 @@ def fit(trainer: pl.Trainer, module, datamodule, ckpt: str | None) -> None:
     then) -> :class:`TrainingInterrupted` naming the checkpoint its :class:`InterruptCheckpoint` saved."""
     stoppers = [c for c in trainer.callbacks if isinstance(c, InterruptCheckpoint)]
     try:
-        trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+        trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt, weights_only=not unsafe_allowed())
     except BaseException as e:  # SIGTERMException is a SystemExit; SIGINT ends in one too
         stopped = next((c.stopped for c in stoppers if c.stopped), None)
         if stopped is None:

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from boxmap.errors import FormatError
+from boxmap.world.formats.common import native_stderr_muted
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 MODES = ("trinary", "scale", "raw")
@@ -39,7 +40,8 @@ def load_image(path, what: str = "map image") -> np.ndarray:
     if not p.is_file():
         raise FormatError(path, f"no such file ({what})")
     data = np.fromfile(str(p), dtype=np.uint8)
-    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
+    with native_stderr_muted():  # libpng's own complaints: the error line below says it
+        img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
     if img is None:
         raise FormatError(path, f"not a readable image ({what})")
     if img.dtype not in (np.uint8, np.uint16):

@@ -145,6 +145,10 @@ def _load_yaml(path: Path) -> dict:
         raise FormatError(path, f"cannot read file: {e}") from None
     except yaml.YAMLError as e:
         raise FormatError(path, f"invalid YAML: {' '.join(str(e).split())}") from None
+    except ValueError as e:  # a number of more than 4300 digits
+        raise FormatError(path, f"invalid YAML: {e}") from None
+    except RecursionError:
+        raise FormatError(path, "invalid YAML: nested too deeply") from None
     if not isinstance(data, dict):
         raise FormatError(path, f"a map YAML is a mapping of keys, got {type(data).__name__}")
     return data

@@ -34,6 +34,7 @@ import numpy as np
 
 from boxmap.errors import FormatError
 from boxmap.world.floorplan import Floorplan
+from boxmap.world.formats.common import decode_text, read_bytes
 from boxmap.world.formats.labels import plan_from_labels
 
 FORMAT_NAME = "r2v"
@@ -44,6 +45,10 @@ ICONS = frozenset(
 DEFAULT_DOOR_WIDTH = 0.8
 """Metres taken for the median door when no ``pixel_size`` is given."""
 SHIFT = 4
+MAX_COORD = 1e6
+"""Largest coordinate (source pixels) a line may have."""
+SCALES = (1e-5, 10.0)
+"""Plausible metres per source pixel when the scale comes from the doors."""
 """Fixed-point bits for sub-pixel line ends (cv2 drawing)."""
 Element = tuple[float, float, float, float, str]
 """``(x1, y1, x2, y2, category)`` of one line of the file."""
@@ -51,13 +56,12 @@ Element = tuple[float, float, float, float, str]
 
 def parse(path) -> list[Element]:
     """The elements of an R2V file as ``(x1, y1, x2, y2, category)``; :class:`FormatError` if malformed."""
-    p = Path(path)
-    if not p.is_file():
-        raise FormatError(path, "no such file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise FormatError(path, f"cannot read file as text: {e}") from None
+    return parse_text(read_bytes(path), path)
+
+
+def parse_text(data: bytes | str, path="<bytes>") -> list[Element]:
+    """:func:`parse` of a file's contents (``path`` names it in messages)."""
+    text = decode_text(data, path)
     out = []
     for n, line in enumerate(text.splitlines(), 1):
         if not line.strip():
@@ -75,6 +79,8 @@ def parse(path) -> list[Element]:
             raise FormatError(path, f"line {n}: coordinates are not numbers: {line.strip()!r:.60}") from None
         if not all(math.isfinite(v) for v in (x1, y1, x2, y2)):
             raise FormatError(path, f"line {n}: non-finite coordinate")
+        if max(abs(x1), abs(y1), abs(x2), abs(y2)) > MAX_COORD:
+            raise FormatError(path, f"line {n}: implausible coordinate (more than {MAX_COORD:g} px)")
         out.append((x1, y1, x2, y2, fields[4].strip()))
     if not out:
         raise FormatError(path, "empty file")
@@ -93,7 +99,23 @@ def read(
 ) -> Floorplan:
     """Read an R2V text file into a :class:`Floorplan`: parse, validate (walls, scale, size), rasterise,
     then build (see the module docstring)."""
-    walls, doors, room_labels = _split(path, parse(path))
+    return loads(read_bytes(path), path, pixel_size, door_width, resolution, wall_thickness, min_room_area,
+                 max_boxes, min_box)
+
+
+def loads(
+    data: bytes | str,
+    path="<bytes>",
+    pixel_size: float | None = None,
+    door_width: float = DEFAULT_DOOR_WIDTH,
+    resolution: float = 0.05,
+    wall_thickness: float = 0.15,
+    min_room_area: float = 0.5,
+    max_boxes: int = 8,
+    min_box: float = 0.3,
+) -> Floorplan:
+    """:func:`read` of a file's contents (``path`` names it in messages)."""
+    walls, doors, room_labels = _split(path, parse_text(data, path))
     scale, scale_from, door_len = _scale(path, doors, pixel_size, door_width)
     frame = _frame(path, walls + doors, scale, float(resolution))
     thick = max(1, int(round(wall_thickness / frame.res)))
@@ -143,7 +165,11 @@ def _scale(path, doors: list[Element], pixel_size: float | None, door_width: flo
             raise ValueError(f"pixel_size must be positive, got {pixel_size}")
         return float(pixel_size), "parameter", door_len
     if door_len:
-        return door_width / float(np.median(door_len)), "doors", door_len
+        scale = door_width / float(np.median(door_len))
+        if not SCALES[0] <= scale <= SCALES[1]:
+            raise FormatError(path, f"doors of {float(np.median(door_len)):.3g} px give an implausible scale "
+                              f"({scale:.3g} m/px; pass pixel_size)")
+        return scale, "doors", door_len
     raise FormatError(path, "no door lines to infer the scale from; pass pixel_size")
 
 
