@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from boxmap.evaluation.room_errors import ROOM_CLASSES
-from boxmap.explore.plots import map_image, pyplot, save_figure
+from boxmap.explore.plots import map_image, pyplot
 
 CLASS_COLOURS = dict(zip(ROOM_CLASSES, ("#4daf4a", "#984ea3", "#ff7f00", "#ffd92f", "#a65628", "#e41a1c",
                                         "#f781bf", "#377eb8"), strict=True))
@@ -47,7 +47,8 @@ def worst_figure(rows, out: str | Path) -> Path:
     path; the network's measured map with its final graph's boxes; the ground-truth-box run's path."""
     plt = pyplot()
     n = max(len(rows), 1)
-    fig, axes = plt.subplots(n, 3, figsize=(12, 3.6 * n), squeeze=False)
+    height = 3.6 * n + 1.4  # room below the panels for the legend
+    fig, axes = plt.subplots(n, 3, figsize=(12, height), squeeze=False)
     for i, (ep, world, runs) in enumerate(rows):
         net_res, net_graph = runs["network"][1], runs["network"][2]
         gt_res = runs["ground truth"][1]
@@ -74,5 +75,9 @@ def worst_figure(rows, out: str | Path) -> Path:
     fig.legend(handles, list(CLASS_COLOURS), loc="lower center", ncol=4, fontsize=8, title="room class")
     fig.suptitle("Greedy, paper protocol: worst episodes of the network against ground-truth boxes",
                  fontsize=11)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    return save_figure(fig, plt, out)
+    fig.tight_layout(rect=(0, 1.3 / height, 1, 1 - 0.4 / height))
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)  # not save_figure: its tight_layout would take the legend's room back
+    plt.close(fig)
+    return out
