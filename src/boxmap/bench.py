@@ -1,4 +1,4 @@
-"""``python -m boxmap.bench {sim,pathing,model,data,decide}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,pathing,model,data,decide,explore}``: speed benchmarks, one JSON object on stdout.
 
 ``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
@@ -17,6 +17,7 @@ from pathlib import Path
 from boxmap import cli
 from boxmap.benches.data import bench_data
 from boxmap.benches.decide import bench_decide
+from boxmap.benches.explore import bench_explore
 from boxmap.benches.model import bench_model
 from boxmap.benches.pathing import bench_plan
 from boxmap.benches.sim import bench_sim
@@ -25,6 +26,7 @@ from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
 from boxmap.world.plans import plan_files
 from boxmap.world.raster import rasterize
+from boxmap.world.worlds import as_world, read_world, world_name
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -61,6 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder whose houseexpo/ and rplan/ give the largest real plan (skipped if absent)")
     g.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="episode seeds per plan")
     g.add_argument("--kwargs", default="{}", help="strategy keywords as JSON, e.g. '{\"alpha\": 0.6}'")
+    e = add("explore", "ms per update and per step of whole episodes against world size: a generated "
+            "plan beside --plan")
+    e.add_argument("--plan", help="plan file or occupancy map (ROS map_server YAML) to time beside the "
+                   "reference plan")
+    e.add_argument("--rooms", type=int, default=5, help="rooms of the generated reference plan (seed 0)")
+    e.add_argument("--strategies", nargs="+", default=["greedy", "frontier"])
+    e.add_argument("--mode", default="paper", help="graph strategies' mode (paper | compact | grid)")
+    e.add_argument("--seed", type=int, default=0, help="episode seed (start cell)")
     return p
 
 
@@ -99,6 +109,15 @@ def run_decide(args: argparse.Namespace) -> dict:
             "real_plans": "found" if real is not None else f"skipped ({args.data} absent)", "plans": res}
 
 
+def run_explore(args: argparse.Namespace) -> dict:
+    """The exploration-cost benchmark: the generated ``--rooms`` plan (seed 0) first, then ``--plan``."""
+    worlds = {f"generated-{args.rooms}-rooms": rasterize(generate(0, args.rooms))}
+    if args.plan:
+        plan = read_world(args.plan)
+        worlds[world_name(args.plan, plan)] = as_world(plan)
+    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed)
+
+
 def run_sim(args: argparse.Namespace) -> dict:
     """The laser benchmark on ``--plan`` (default: the generated plan of seed 0, five rooms)."""
     plan = read_plan(args.plan) if args.plan else generate(0, 5)
@@ -121,6 +140,7 @@ BENCHES = {
     "data": lambda a: bench_data(seconds=a.seconds, batch=a.batch, threads=a.threads, model=a.model),
     "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
     "decide": run_decide,
+    "explore": run_explore,
 }
 """Sub-command -> ``(parsed arguments) -> result dict``."""
 

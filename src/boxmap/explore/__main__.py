@@ -24,9 +24,8 @@ from boxmap.explore.settings import conf_settings
 from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStrategy, final_map, make_strategy
 from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
-from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
-from boxmap.world.raster import rasterize
+from boxmap.world.worlds import as_world, read_world, world_name
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -35,7 +34,8 @@ def _parser() -> argparse.ArgumentParser:
         "Run one exploration episode on a floorplan; write OUT/episode.json and OUT/progression.png.",
     )
     p.add_argument(
-        "--plan", help="plan file of any supported format (default: a generated plan, --plan-seed)"
+        "--plan", help="plan file of any supported format, or an occupancy map (ROS map_server YAML) "
+        "(default: a generated plan, --plan-seed)"
     )
     p.add_argument(
         "--plan-seed", type=int, default=0, help="seed of the generated plan when --plan is absent"
@@ -46,8 +46,10 @@ def _parser() -> argparse.ArgumentParser:
                    "group's, grid; docs/design.md)")
     p.add_argument("--seed", type=int, default=0, help="seed of the start pose and the sensor noise")
     p.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"), help="start cell (default: random)")
-    p.add_argument("--max-updates", type=int, default=60, help="cap on measurement updates")
-    p.add_argument("--max-steps", type=int, default=5000, help="cap on steps (pixels traversed)")
+    p.add_argument("--max-updates", type=int, default=60, help="cap on measurement updates (scaled up for "
+                   "worlds larger than a home: ExploreConfig.caps_for)")
+    p.add_argument("--max-steps", type=int, default=5000, help="cap on steps (pixels traversed; scaled as "
+                   "--max-updates)")
     p.add_argument("--lam", type=float, help="frontier: reward weight of the information gain "
                    "(default: conf/strategy/frontier.yaml)")
     p.add_argument("--noise", type=float, default=0.0, help="laser range noise std, metres")
@@ -95,11 +97,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     predictor = _predictor(args)  # loaded first: a missing weights file is a one-line error
     strategy = _strategy(args, predictor)  # then the settings: a misspelled one is too
-    plan = read_plan(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
-    world = rasterize(plan)
+    plan = read_world(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
+    world = as_world(plan)
     cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise)
     start = tuple(args.start) if args.start else None
-    res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=plan.name)
+    name = world_name(args.plan or "", plan)
+    res = run_episode(world, strategy, seed=args.seed, start=start, config=cfg, plan_name=name)
     out = Path(args.out)
     metrics = _write(out, res, strategy, world)
     rooms = "" if metrics["room_recall"] is None else \

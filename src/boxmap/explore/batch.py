@@ -23,7 +23,7 @@ from boxmap.explore.metrics import episode_metrics, graph_room_masks, gt_room_ma
 from boxmap.explore.strategies import NEEDS_MODEL, OracleStrategy, final_map, make_strategy
 from boxmap.explore.summary import details, row_labels, summarize, table_markdown, write_csv
 from boxmap.mapping.predictors import ModelPredictor, NullPredictor, load_predictor
-from boxmap.world.raster import rasterize
+from boxmap.world.worlds import as_world
 
 
 def episode_seed(base: int, k: int, j: int) -> int:
@@ -82,7 +82,7 @@ def _worker_init(weights, threshold, kind):
 
 def _worker_run(task):
     name, plan, k, j, strategy, explore, skw, base = task
-    row, res, _ = run_one(rasterize(plan), name, k, j, strategy, _WORKER.get("predictor"), explore, skw, base)
+    row, res, _ = run_one(as_world(plan), name, k, j, strategy, _WORKER.get("predictor"), explore, skw, base)
     return row, res.to_json()
 
 
@@ -148,7 +148,7 @@ def _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_see
     for t in todo:
         name, plan, k, j, s = t
         if k not in worlds:
-            worlds = {k: rasterize(plan)}
+            worlds = {k: as_world(plan)}
         row, res, _ = run_one(worlds[k], name, k, j, s, predictor, explore, strategy_kwargs, base_seed)
         finish(t, row, res.to_json())
         bar.set_postfix_str(f"{s} {row['steps']} steps")
@@ -173,7 +173,7 @@ def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwar
     """``progression_<strategy>.png`` of the first episode (plan 0, start 0) of each strategy, unless
     already there."""
     name, plan = plan
-    world = rasterize(plan)
+    world = as_world(plan)
     figs = {}
     for s in strategies:
         path = out / f"progression_{s}.png"

@@ -24,6 +24,7 @@ map), ``max_updates``, ``max_steps``.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
@@ -35,6 +36,10 @@ from boxmap.pathing import Path, astar, inflate
 from boxmap.sim import GlobalMap, Laser, Robot, free_coverage
 from boxmap.world.grid import FREE, OCCUPIED
 from boxmap.world.raster import Raster
+from boxmap.world.worlds import largest_free_component
+
+HOME_AREA_M2 = 16.8 * 16.8
+"""Free area up to which the episode caps stand as configured: the generator's largest footprint (a home)."""
 
 
 @dataclass
@@ -49,9 +54,23 @@ class ExploreConfig:
     beams: int = 360
     max_range: float = 9.0
     noise_std: float = 0.0
+    scale_caps: bool = True
+    """Scale ``max_updates`` and ``max_steps`` with the free area of a world larger than a home
+    (:meth:`for_world`)."""
 
     def inflation_px(self, resolution: float) -> int:
         return int(np.ceil(self.robot_radius / resolution - 1e-9))
+
+    def for_world(self, world: Raster) -> ExploreConfig:
+        """This config for ``world``: with ``scale_caps``, both caps multiplied by the world's free area over
+        :data:`HOME_AREA_M2` where that exceeds 1 (an office of 30 homes' area gets 30 times the caps); the
+        one place the caps follow the world's size."""
+        area = float(np.count_nonzero(world.occupancy == FREE)) * world.spec.resolution ** 2
+        scale = area / HOME_AREA_M2
+        if not self.scale_caps or scale <= 1.0:
+            return self
+        return dataclasses.replace(self, max_updates=int(np.ceil(self.max_updates * scale)),
+                                   max_steps=int(np.ceil(self.max_steps * scale)))
 
 
 @dataclass
@@ -150,11 +169,13 @@ def free_prefix(path: np.ndarray, occupancy: np.ndarray) -> np.ndarray:
 
 
 def sample_start(world: Raster, rng: np.random.Generator, inflation_px: int = 0) -> tuple[int, int]:
-    """A random free cell clear of walls by ``inflation_px`` (the robot must fit there)."""
-    ok = (world.occupancy == FREE) & ~inflate(world.occupancy, inflation_px)
+    """A random free cell clear of walls by ``inflation_px`` (the robot must fit there), in the largest
+    connected free space (a map's closed-off pockets are no place to start from)."""
+    main = largest_free_component(world.occupancy)
+    ok = main & ~inflate(world.occupancy, inflation_px)
     cells = np.argwhere(ok)
     if len(cells) == 0:
-        cells = np.argwhere(world.occupancy == FREE)
+        cells = np.argwhere(main)
     if len(cells) == 0:
         raise PoseError(f"plan {world.spec}: no free cell to start from")
     r, c = cells[int(rng.integers(len(cells)))]
@@ -176,7 +197,7 @@ class Episode:
     def __init__(self, world: Raster, rng: np.random.Generator, config: ExploreConfig | None = None, *,
                  start: tuple[int, int] | None = None, keep_snapshots: bool = False, on_measurement=None):
         self.world, self.rng = world, rng
-        self.config = cfg = config or ExploreConfig()
+        self.config = cfg = (config or ExploreConfig()).for_world(world)
         self.inflation_px = cfg.inflation_px(world.spec.resolution)
         self.start = start if start is not None else sample_start(world, rng, self.inflation_px)
         res = world.spec.resolution

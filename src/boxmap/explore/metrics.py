@@ -16,16 +16,19 @@
 * **M3** ``hamming``: share of pixels whose class differs between the final map and the ground truth, with
   two classes, free (FREE) and not free (OCCUPIED or UNKNOWN), counted inside the bounding box of the
   ground truth's free space (the plan's rooms and doors; the raster's wall margin is left out).
-* ``coverage``: share of the ground-truth room area (pixels of ``Raster.room_id >= 0``) that is known FREE in
-  the accumulated map at the end: what the robot actually observed (a column, not a goal: a predicted map
-  is meant to spare the robot seeing everything).
+* ``coverage``: share of the ground-truth room area (pixels of ``Raster.room_id >= 0``; a world without
+  rooms, an unlabelled occupancy map: its free space) reachable from the start
+  (:func:`boxmap.world.worlds.reachable_free`) that is known FREE in the accumulated map at the end: what
+  the robot actually observed (a column, not a goal: a predicted map is meant to spare the robot seeing
+  everything). Free space the robot cannot reach is not counted.
 * ``room_recall`` / ``room_precision``: share of the ground-truth rooms / of the final map's rooms matched
   one-to-one at IoU >= 0.5 (:func:`room_match`). A room is the union of its boxes rasterised: ground truth
   ``Raster.room_id == i``; final map: the boxes of one :meth:`~boxmap.mapping.topo.TopoGraph.room_groups`
   group (boxes joined without a door), each box's cells by :func:`boxmap.geometry.pixel_boxes.box_cells`
   (the cells :meth:`~boxmap.mapping.topo.TopoGraph.render` makes free). The matching is Hungarian
   (:func:`scipy.optimize.linear_sum_assignment`): the most pairs at IoU >= 0.5, ties broken by the larger
-  total IoU. Methods whose final map has no rooms (the frontier methods' occupancy map) get None.
+  total IoU. Methods whose final map has no rooms (the frontier methods' occupancy map) get None, and so
+  does every method on a world without rooms (an unlabelled map).
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.world.grid import FREE
 from boxmap.world.raster import tsdf_from_occupancy
+from boxmap.world.worlds import reachable_free
 
 ROOM_IOU = 0.5
 """IoU at which a final-map room matches a ground-truth room."""
@@ -79,9 +83,12 @@ def hamming(final_map: np.ndarray, gt_occupancy: np.ndarray) -> float:
     return float(np.count_nonzero(fa != fb) / fa.size)
 
 
-def coverage(accumulated: np.ndarray, room_id: np.ndarray) -> float:
-    """Share of the ground-truth room pixels known FREE in the accumulated map (1.0 without rooms)."""
+def coverage(accumulated: np.ndarray, room_id: np.ndarray, reachable: np.ndarray | None = None) -> float:
+    """Share of the ground-truth room pixels known FREE in the accumulated map (1.0 without rooms); with
+    ``reachable`` (``bool [H, W]``), of those in it, or of all of it when there are no rooms."""
     rooms = np.asarray(room_id) >= 0
+    if reachable is not None:
+        rooms = rooms & reachable if rooms.any() else np.asarray(reachable, bool)
     n = int(rooms.sum())
     if n == 0:
         return 1.0
@@ -139,7 +146,7 @@ def matched_pairs(ious: np.ndarray, iou: float = ROOM_IOU) -> list[tuple[int, in
 
 def room_scores(room_id: np.ndarray, pred: list[np.ndarray] | None) -> dict:
     """``{"room_recall", "room_precision"}`` of the final map's room masks ``pred`` (None: not defined)."""
-    if pred is None:
+    if pred is None or not (np.asarray(room_id) >= 0).any():
         return {"room_recall": None, "room_precision": None}
     recall, precision = room_match(gt_room_masks(room_id), pred)
     return {"room_recall": recall, "room_precision": precision}
@@ -165,5 +172,5 @@ def episode_metrics(result, world, final_map: np.ndarray | None = None, rooms: l
         "ssim": tsdf_ssim(fm, world.occupancy),
         "hamming": hamming(fm, world.occupancy),
         **room_scores(world.room_id, rooms),
-        "coverage": coverage(acc, world.room_id),
+        "coverage": coverage(acc, world.room_id, reachable_free(world.occupancy, result.start)),
     }

@@ -1,7 +1,8 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
 Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split is
-``generate(start + k, n_rooms)``. Folders hold plan files of any supported format, taken in sorted order.
+``generate(start + k, n_rooms)``. Folders hold plan files of any supported format and occupancy maps
+(:mod:`boxmap.world.worlds` reads both), taken in sorted order.
 """
 
 from __future__ import annotations
@@ -10,8 +11,8 @@ import sys
 from pathlib import Path
 
 from boxmap.errors import BoxMapError
-from boxmap.world.formats import PLAN_SUFFIXES, read_plan
 from boxmap.world.generate import generate
+from boxmap.world.worlds import read_world, world_files
 
 SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
 """Disjoint generator-seed ranges of the splits."""
@@ -25,8 +26,8 @@ def split_start(split: str, what: str = "split") -> int:
 
 
 def plan_files(folder: str | Path) -> list[Path]:
-    """The plan files of ``folder`` (known suffixes), sorted."""
-    return sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in PLAN_SUFFIXES)
+    """The plan and map files of ``folder`` (known suffixes), sorted (:func:`~boxmap.world.worlds.world_files`)."""
+    return world_files(folder)
 
 
 def rooms_of_seed(seed: int, n_rooms: int | tuple[int, int]) -> int:
@@ -38,7 +39,8 @@ def rooms_of_seed(seed: int, n_rooms: int | tuple[int, int]) -> int:
 
 
 class PlanSource:
-    """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder``."""
+    """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder`` (a plan, or
+    a map as its world: :func:`~boxmap.world.worlds.read_world`)."""
 
     def __init__(
         self,
@@ -73,16 +75,16 @@ class PlanSource:
 
     def get(self, k: int):
         if self.files is not None:
-            return read_plan(self.files[k])
+            return read_world(self.files[k])
         seed = self.seed_start + k
         return generate(seed, rooms_of_seed(seed, self.n_rooms))
 
 
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
                split: str = "test") -> list[tuple[str, object]]:
-    """``[(name, Floorplan)]``: generated plans of ``split`` (``test``; ``val`` to tune settings without
-    touching the test plans; 41 when ``n_plans`` is not given), or the readable plan files of a folder
-    (unreadable ones are skipped with a line on stderr)."""
+    """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings without
+    touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files of a
+    folder (:func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped with a line on stderr)."""
     if plans:
         folder = Path(plans)
         if not folder.is_dir():
@@ -93,7 +95,7 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
         out = []
         for f in files:
             try:
-                out.append((f.stem, read_plan(f)))
+                out.append((f.stem, read_world(f)))
             except BoxMapError as e:
                 print(f"skipping {f}: {e}", file=sys.stderr)
         if not out:
