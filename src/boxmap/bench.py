@@ -1,4 +1,5 @@
-"""``python -m boxmap.bench {sim,pathing,model,data,decide,explore}``: speed benchmarks, one JSON object on stdout.
+"""``python -m boxmap.bench {sim,pathing,model,data,decide,explore}``: speed benchmarks, one JSON object
+on stdout.
 
 ``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same

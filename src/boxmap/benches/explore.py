@@ -71,8 +71,8 @@ def bench_explore(worlds: dict, strategies=("greedy", "frontier"), mode: str = "
     torch.set_num_threads(1)
     explore = dict(explore or OmegaConf.to_container(compose("evaluate").eval.explore, resolve=True))
     try:
-        predictor = ModelPredictor(load_predictor(weights)) if any(s in NEEDS_MODEL for s in strategies) \
-            else None
+        needs = any(s in NEEDS_MODEL for s in strategies)
+        predictor = ModelPredictor(load_predictor(weights)) if needs else None
         out: dict = {}
         for wname, world in worlds.items():
             row = world_size(world)

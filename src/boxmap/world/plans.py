@@ -26,7 +26,8 @@ def split_start(split: str, what: str = "split") -> int:
 
 
 def plan_files(folder: str | Path) -> list[Path]:
-    """The plan and map files of ``folder`` (known suffixes), sorted (:func:`~boxmap.world.worlds.world_files`)."""
+    """The plan and map files of ``folder`` (known suffixes), sorted
+    (:func:`~boxmap.world.worlds.world_files`)."""
     return world_files(folder)
 
 
@@ -82,8 +83,8 @@ class PlanSource:
 
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
                split: str = "test") -> list[tuple[str, object]]:
-    """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings without
-    touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files of a
+    """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings
+    without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files of a
     folder (:func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped with a line on stderr)."""
     if plans:
         folder = Path(plans)

@@ -54,7 +54,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.explore.episode import Decision, EpisodeState
+from boxmap.explore.episode import HOME_AREA_M2, Decision, EpisodeState
+from boxmap.explore.strategies.frontier_memory import FrontierMemory
 from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
@@ -65,6 +66,7 @@ from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
 from boxmap.pathing import DEFAULT_MIN_FRONTIER, astar_mask, dijkstra_costs, traversable_mask
+from boxmap.world.grid import FREE
 
 
 @dataclass
@@ -137,6 +139,11 @@ class TopoStrategy:
     graph_frontiers: bool = True
     """``paper``/``compact``: the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (free
     space of the scan that no room of the graph explains); False: none, the paper's stop rule."""
+    frontier_memory: bool | str = False
+    """``paper``/``compact`` with ``graph_frontiers``: open frontiers seen earlier are kept until a later
+    measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
+    (M1 counts their cells). ``"beyond_home"``: only in worlds whose free area exceeds
+    :data:`~boxmap.explore.episode.HOME_AREA_M2` (where the episode caps scale too)."""
     name: str = "greedy"
 
     def __post_init__(self) -> None:
@@ -146,6 +153,9 @@ class TopoStrategy:
             raise ValueError(f"input_mode must be 'graph' or 'occupancy', got {self.input_mode!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.frontier_memory not in (True, False, "beyond_home"):
+            raise ValueError("frontier_memory must be true, false or 'beyond_home', "
+                             f"got {self.frontier_memory!r}")
         for k in ("check_view", "refine_view"):
             if getattr(self, k) not in CHECK_VIEWS:
                 raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
@@ -168,6 +178,10 @@ class TopoStrategy:
         self._log = VisitLog()
         self._grid_bytes = int(world.occupancy.size)
         self._grid = None
+        self._memory = FrontierMemory()
+        area = float(np.count_nonzero(world.occupancy == FREE)) * self._resolution ** 2
+        self._remembers = self.frontier_memory is True or (self.frontier_memory == "beyond_home"
+                                                           and area > HOME_AREA_M2)
 
     def keeps_grid(self) -> bool:
         """Whether the accumulated map is kept from step to step (``grid`` mode, or Hybrid's input)."""
@@ -179,7 +193,7 @@ class TopoStrategy:
 
     def memory_bytes(self) -> int:
         """M1: the graph's bytes, plus the accumulated map's when it is kept (:meth:`keeps_grid`)."""
-        return self.graph_bytes() + (self._grid_bytes if self.keeps_grid() else 0)
+        return self.graph_bytes() + (self._grid_bytes if self.keeps_grid() else 0) + self._memory.nbytes()
 
     def final_graph(self) -> TopoGraph:
         """Ĝ^topo at the end of the episode: in ``grid`` mode consolidated on the accumulated map with
@@ -197,7 +211,7 @@ class TopoStrategy:
         (:func:`.graph_frontiers.open_frontiers`)."""
         return open_frontiers(self.topo, grid, min_size=self.finish_min_frontier, edge_px=self.finish_edge_px,
                               known_share=self.finish_known_share, unvisited=unvisited, poses=poses,
-                              range_px=range_px)
+                              range_px=range_px, extra=self._memory.remembered)
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:
@@ -222,6 +236,8 @@ class TopoStrategy:
         self._grid = grid
         views = decision_views(self.mode, grid, state.last_local, self.topo, self.local_frontiers,
                                self.graph_frontiers)
+        if self._remembers and self.mode != "grid" and views.frontiers is not None:
+            self._remember(state, views.frontiers)
         nav = build_nav(self.topo, (pose[1] + 0.5, pose[0] + 0.5), alpha=self.alpha)
         rooms = rooms_left(self.topo, nav, state.visited, views.visit, self.seen_share, self.exact_visited)
         n = len(nav.groups)
@@ -310,6 +326,12 @@ class TopoStrategy:
         if d.goal is not None:
             d.path = astar_mask(mask, state.robot.cell, d.goal).cells
         return d
+
+    def _remember(self, state: EpisodeState, view: np.ndarray) -> None:
+        """Update the remembered frontiers (:mod:`.frontier_memory`) with this decision's open ones."""
+        self._memory.remembered = []
+        now = self.open_frontiers(view, (), state.visited, self._range_px(state))
+        self._memory.update(now, state.last_local, view, state.visited, self.revisit_px)
 
     def _range_px(self, state) -> float:
         return float(state.config.max_range) / self._resolution

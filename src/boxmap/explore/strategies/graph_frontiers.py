@@ -22,13 +22,15 @@ def _out_of_range(f, far: np.ndarray, range_px: float | None) -> bool:
 
 
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
-                   unvisited=(), poses=(), range_px: float | None = None) -> list:
+                   unvisited=(), poses=(), range_px: float | None = None, extra=()) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
     room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
     already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
     a room's edge), and not within ``edge_px`` of a box in ``unvisited`` (visiting that room will show it).
     A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
-    is open space, whatever the boxes say, unless a room measured whole holds it."""
+    is open space, whatever the boxes say, unless a room measured whole holds it. ``extra``: frontiers seen
+    earlier (:mod:`.frontier_memory`), hidden only by a room measured whole or still to visit (on ``grid``
+    a box far from the scan is known because it is drawn, not because it was seen)."""
     frontiers = find_frontiers(grid, min_size=min_size)
     m = edge_px
     rooms = list(topo.rooms.values())
@@ -37,13 +39,13 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
     far = np.array(poses, dtype=np.float64).reshape(-1, 2)
 
-    def hidden(f) -> bool:
+    def hidden(f, seen_now: bool = True) -> bool:
         uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
         if any(point_in_box(uv, b) for b in pending):
             return True
         if any(r.exact and point_in_box(uv, r.box) for r in rooms):
             return True
-        if _out_of_range(f, far, range_px):
+        if not seen_now or _out_of_range(f, far, range_px):
             return False
         for r, kn in zip(rooms, known, strict=True):
             if not r.exact and point_in_box(uv, r.box + np.array([m, m, -m, -m])):
@@ -51,7 +53,7 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
                     return True
         return False
 
-    return [f for f in frontiers if not hidden(f)]
+    return [f for f in frontiers if not hidden(f)] + [f for f in extra if not hidden(f, False)]
 
 
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:

@@ -1,0 +1,58 @@
+"""Open frontiers the robot has seen and left, kept until something explains them (``frontier_memory``).
+
+In ``paper`` and ``compact`` modes the frontiers a graph strategy looks at are those of M̂_topo ⊕ M_laser:
+the rendered graph with the current scan over it. A frontier the scan showed (a corridor running on out of
+range, a doorway the network drew no room behind) is forgotten as soon as the robot measures elsewhere, so in
+a building larger than one scan the robot stops with whole wings unseen. :class:`FrontierMemory` keeps each
+open frontier's cells (a few cells per frontier: the size of the graph's own records, not of the map) until
+the robot has measured within ``revisit_px`` of it, or a later scan shows its goal cell with no unknown
+beside it. The remembered frontiers join the open frontiers of the tour and the finishing rule, through the
+same filter (:func:`.graph_frontiers.open_frontiers`: a room measured whole or a known room box hides
+them, a room still to visit hides them while it is).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from boxmap.pathing import frontier_cells
+from boxmap.world.grid import UNKNOWN
+
+
+@dataclass
+class FrontierMemory:
+    """The remembered open frontiers (:class:`~boxmap.pathing.frontiers.Frontier` objects)."""
+
+    frontiers: list = field(default_factory=list)
+    remembered: list = field(default_factory=list)
+    """Those of :attr:`frontiers` that are not this decision's own (seen earlier, not explained yet)."""
+
+    def update(self, open_now, local: np.ndarray, view: np.ndarray, past, revisit_px: float,
+               near_px: float = 2.0) -> None:
+        """Forget what is explained, then remember ``open_now`` (this decision's open frontiers).
+
+        A remembered frontier is explained when a measurement was taken within ``revisit_px`` of its goal,
+        when the scan ``local`` knows its goal cell and ``view`` (M̂_topo ⊕ M_laser) shows no unknown beside
+        it, or when a frontier of ``open_now`` passes within ``near_px`` of its goal (that one stands for
+        it)."""
+        past = np.asarray(past, dtype=np.float64).reshape(-1, 2)
+        edge = frontier_cells(view)
+        now = np.concatenate([f.cells for f in open_now]).astype(np.float64) if open_now else np.zeros((0, 2))
+        keep = []
+        for f in self.frontiers:
+            g = np.asarray(f.goal, dtype=np.float64)
+            if len(past) and np.hypot(*(past - g).T).min() <= revisit_px:
+                continue
+            if local[f.goal] != UNKNOWN and not edge[f.goal]:
+                continue
+            if len(now) and np.abs(now - g).max(axis=1).min() <= near_px:
+                continue
+            keep.append(f)
+        self.remembered = keep
+        self.frontiers = keep + list(open_now)
+
+    def nbytes(self) -> int:
+        """Bytes to keep them: two ``uint16`` per cell."""
+        return int(sum(4 * f.size for f in self.frontiers))
