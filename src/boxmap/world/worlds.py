@@ -3,8 +3,8 @@
 A world is a :class:`~boxmap.world.raster.Raster`. A plan file of any supported format
 (:data:`~boxmap.world.formats.PLAN_SUFFIXES`) is read into a :class:`~boxmap.world.floorplan.Floorplan` and
 rasterised at the simulator's resolution; an occupancy map (ROS ``map_server`` YAML,
-:data:`MAP_SUFFIXES`) is read by :func:`boxmap.world.formats.occupancy.read_map` and turned into a world by
-:func:`~boxmap.world.formats.occupancy.map_world` (resampled to the simulator's resolution). A folder of
+:data:`MAP_SUFFIXES`) is read by :func:`boxmap.world.formats.read_any_map` and turned into a world by
+:func:`boxmap.world.formats.map_world` (resampled to the simulator's resolution). A folder of
 worlds (:func:`world_files`) holds either kind; the images a map's YAML names (its ``image`` and ``rooms``)
 are that map's, not plans of their own.
 
@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from boxmap.world.floorplan import Floorplan
-from boxmap.world.formats import PLAN_SUFFIXES, read_plan
+from boxmap.world.formats import PLAN_SUFFIXES, map_world, read_any_map, read_plan
 from boxmap.world.grid import DEFAULT_RESOLUTION, FREE
 from boxmap.world.raster import Raster, rasterize
 
@@ -37,7 +37,7 @@ def read_world(path) -> Floorplan | Raster:
     """The plan (a :class:`Floorplan`) or the map (a :class:`Raster` at the simulator's resolution) in
     ``path``; every reader raises :class:`~boxmap.errors.BoxMapError` naming the file and the problem."""
     if is_map(path):
-        return map_world(read_map(path), resolution=DEFAULT_RESOLUTION)
+        return map_world(read_any_map(path), DEFAULT_RESOLUTION)
     return read_plan(path)
 
 
