@@ -17,7 +17,7 @@ from boxmap.world.formats import write_plan
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 from boxmap.world.office import office_plan
 from boxmap.world.raster import rasterize
-from boxmap.world.worlds import largest_free_component, reachable_free, world_files
+from boxmap.world.worlds import largest_free_component, reachable_free, read_world, world_files
 
 
 @pytest.fixture(scope="module")
@@ -120,3 +120,26 @@ def test_office_plans_are_valid_and_grow_with_the_rooms_asked():
     assert len(big.rooms) > len(small.rooms) >= 8
     occ = rasterize(big).occupancy
     assert (occ == OCCUPIED).any() and largest_free_component(occ).sum() == (occ == FREE).sum()
+
+
+def test_a_yaml_map_is_read_as_a_world_and_explored(tmp_path):
+    import cv2  # the test writes its own map image
+
+    img = np.zeros((120, 200), np.uint8)  # black: wall
+    img[10:110, 10:95] = 254  # two free rooms (0.05 m/px) joined by a doorway
+    img[10:110, 105:190] = 254
+    img[50:70, 95:105] = 254
+    img[0:5, 0:5] = 205  # unknown
+    cv2.imwrite(str(tmp_path / "m.pgm"), img)
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    world = read_world(tmp_path / "m.yaml")
+    assert world.spec.resolution == pytest.approx(0.14)
+    free = world.occupancy == FREE
+    assert free.sum() * 0.14**2 == pytest.approx(2 * 5.0 * 4.25, rel=0.25)
+    assert largest_free_component(world.occupancy).sum() == free.sum()  # the doorway joins them
+    assert [p.name for p in world_files(tmp_path)] == ["m.yaml"]
+    res = run_episode(world, make_strategy("frontier", **conf_settings("frontier")), seed=0,
+                      keep_snapshots=False)
+    m = episode_metrics(res, world)
+    assert m["room_recall"] is None and 0.9 < m["coverage"] <= 1.0

@@ -78,7 +78,8 @@ def bench_explore(worlds: dict, strategies=("greedy", "frontier"), mode: str = "
             row = world_size(world)
             for s in strategies:
                 p = predictor if s in NEEDS_MODEL else None
-                _episode(world, s, p, mode, seed, {**explore, "max_updates": 2, "scale_caps": False})  # warm-up
+                warm = {**explore, "max_updates": 2, "scale_caps": False}
+                _episode(world, s, p, mode, seed, warm)  # numba compiles, torch allocates
                 row[s] = _episode(world, s, p, mode, seed, explore)
             out[wname] = row
         ref = next(iter(out.values()), None)
