@@ -85,7 +85,7 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
                split: str = "test") -> list[tuple[str, object]]:
     """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings
     without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files
-    of a folder (:func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped with a line on stderr)."""
+    of a folder (:func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped, a line on stderr)."""
     if plans:
         folder = Path(plans)
         if not folder.is_dir():

@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from boxmap.explore.episode import HOME_AREA_M2, Decision, EpisodeState
-from boxmap.explore.strategies.frontier_memory import FrontierMemory
+from boxmap.explore.strategies.frontier_memory import FrontierMemory, scan_range_frontiers
 from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
@@ -328,10 +328,16 @@ class TopoStrategy:
         return d
 
     def _remember(self, state: EpisodeState, view: np.ndarray) -> None:
-        """Update the remembered frontiers (:mod:`.frontier_memory`) with this decision's open ones."""
-        self._memory.remembered = []
-        now = self.open_frontiers(view, (), state.visited, self._range_px(state))
+        """Update the remembered frontiers (:mod:`.frontier_memory`) with this decision's open ones: those
+        of ``view`` and those where the scan ran out of range (on ``view`` the ring the rendering draws
+        around a box can close them)."""
+        rng = self._range_px(state)
+        self._memory.remembered = scan_range_frontiers(state.last_local, state.robot.cell, rng,
+                                                       self.finish_min_frontier)
+        scan = {id(f) for f in self._memory.remembered}
+        now = self.open_frontiers(view, (), state.visited, rng)
         self._memory.update(now, state.last_local, view, state.visited, self.revisit_px)
+        self._memory.remembered += [f for f in now if id(f) in scan]  # not the view's: none would find them
 
     def _range_px(self, state) -> float:
         return float(state.config.max_range) / self._resolution

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.pathing import frontier_cells
+from boxmap.pathing import find_frontiers, frontier_cells
 from boxmap.world.grid import UNKNOWN
 
 
@@ -30,22 +30,24 @@ class FrontierMemory:
     """Those of :attr:`frontiers` that are not this decision's own (seen earlier, not explained yet)."""
 
     def update(self, open_now, local: np.ndarray, view: np.ndarray, past, revisit_px: float,
-               near_px: float = 2.0) -> None:
+               near_px: float = 2.0, seen_share: float = 0.5) -> None:
         """Forget what is explained, then remember ``open_now`` (this decision's open frontiers).
 
-        A remembered frontier is explained when a measurement was taken within ``revisit_px`` of its goal,
-        when the scan ``local`` knows its goal cell and ``view`` (M̂_topo ⊕ M_laser) shows no unknown beside
-        it, or when a frontier of ``open_now`` passes within ``near_px`` of its goal (that one stands for
-        it)."""
+        A remembered frontier is explained when a measurement was taken within ``revisit_px`` of one of its
+        cells, when the scan ``local`` knows ``seen_share`` of its cells and ``view`` (M̂_topo ⊕ M_laser)
+        shows no unknown beside them, or when a frontier of ``open_now`` passes within ``near_px`` of its
+        goal (that one stands for it)."""
         past = np.asarray(past, dtype=np.float64).reshape(-1, 2)
         edge = frontier_cells(view)
         now = np.concatenate([f.cells for f in open_now]).astype(np.float64) if open_now else np.zeros((0, 2))
         keep = []
         for f in self.frontiers:
             g = np.asarray(f.goal, dtype=np.float64)
-            if len(past) and np.hypot(*(past - g).T).min() <= revisit_px:
+            cells = f.cells.astype(np.float64)
+            if len(past) and np.hypot(*(cells[:, None] - past[None]).transpose(2, 0, 1)).min() <= revisit_px:
                 continue
-            if local[f.goal] != UNKNOWN and not edge[f.goal]:
+            r, c = f.cells[:, 0], f.cells[:, 1]
+            if np.mean((local[r, c] != UNKNOWN) & ~edge[r, c]) >= seen_share:
                 continue
             if len(now) and np.abs(now - g).max(axis=1).min() <= near_px:
                 continue
@@ -56,3 +58,16 @@ class FrontierMemory:
     def nbytes(self) -> int:
         """Bytes to keep them: two ``uint16`` per cell."""
         return int(sum(4 * f.size for f in self.frontiers))
+
+
+def scan_range_frontiers(local: np.ndarray, pose_rc, range_px: float, min_size: int,
+                         margin: float = 3.0) -> list:
+    """The frontiers of the scan's own map ``local`` where its beams ran out of range (a cell within
+    ``margin`` of ``range_px`` from the pose): the free space goes on there, whatever a box says."""
+    p = np.asarray(pose_rc, dtype=np.float64)
+    out = []
+    for f in find_frontiers(local, min_size=min_size):
+        d = np.hypot(*(f.cells.astype(np.float64) - p).T)
+        if (d >= range_px - margin).any():
+            out.append(f)
+    return out

@@ -8,7 +8,7 @@ import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier, reachable_cell
-from boxmap.geometry.pixel_boxes import box_cells, point_in_box
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.pathing import find_frontiers, frontier_rewards
 from boxmap.world.grid import UNKNOWN
 
@@ -29,29 +29,39 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     a room's edge), and not within ``edge_px`` of a box in ``unvisited`` (visiting that room will show it).
     A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
     is open space, whatever the boxes say, unless a room measured whole holds it. ``extra``: frontiers seen
-    earlier (:mod:`.frontier_memory`), hidden only by a room measured whole or still to visit (on ``grid``
-    a box far from the scan is known because it is drawn, not because it was seen)."""
+    earlier (:mod:`.frontier_memory`), hidden only by a room still to visit (on ``grid`` a box far from the
+    scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make it
+    look measured whole)."""
     frontiers = find_frontiers(grid, min_size=min_size)
     m = edge_px
     rooms = list(topo.rooms.values())
-    known = [float((grid[box_cells(r.box, grid.shape)] != UNKNOWN).mean()) if not r.exact else 1.0
-             for r in rooms]
-    pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
+    boxes = np.array([r.box for r in rooms], dtype=np.float64).reshape(-1, 4)
+    exact = np.array([bool(r.exact) for r in rooms], dtype=bool)
+    inner = boxes + np.array([m, m, -m, -m])
+    pending = np.array([np.asarray(b, dtype=np.float64) for b in unvisited]).reshape(-1, 4) \
+        + np.array([-m, -m, m, m])
     far = np.array(poses, dtype=np.float64).reshape(-1, 2)
+    known: dict[int, float] = {}  # the known share of a box, measured only for boxes holding a frontier
+
+    def share(k: int) -> float:
+        if k not in known:
+            known[k] = float((grid[box_cells(rooms[k].box, grid.shape)] != UNKNOWN).mean())
+        return known[k]
+
+    def inside(uv, b: np.ndarray) -> np.ndarray:
+        return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
 
     def hidden(f, seen_now: bool = True) -> bool:
         uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
-        if any(point_in_box(uv, b) for b in pending):
+        if inside(uv, pending).any():
             return True
-        if any(r.exact and point_in_box(uv, r.box) for r in rooms):
-            return True
-        if not seen_now or _out_of_range(f, far, range_px):
+        if not seen_now:
             return False
-        for r, kn in zip(rooms, known, strict=True):
-            if not r.exact and point_in_box(uv, r.box + np.array([m, m, -m, -m])):
-                if kn >= known_share:
-                    return True
-        return False
+        if (exact & inside(uv, boxes)).any():
+            return True
+        if _out_of_range(f, far, range_px):
+            return False
+        return any(share(int(k)) >= known_share for k in np.nonzero(~exact & inside(uv, inner))[0])
 
     return [f for f in frontiers if not hidden(f)] + [f for f in extra if not hidden(f, False)]
 

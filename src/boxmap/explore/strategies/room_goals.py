@@ -26,11 +26,12 @@ def room_reach_costs(cand, boxes_of, costs: np.ndarray) -> dict[int, float]:
     """Per candidate room: the path length on the accumulated map to its nearest reachable cell (inf)."""
     out = {}
     for g in cand:
-        m = np.full(costs.shape, np.inf)
-        for b in boxes_of[g]:
-            sl = box_cells(b, costs.shape)
-            m[sl] = costs[sl]
-        out[g] = float(m.min()) if m.size else np.inf
+        best = np.inf
+        for b in boxes_of[g]:  # the boxes' own cells only: the cost of a room does not grow with the map
+            part = costs[box_cells(b, costs.shape)]
+            if part.size:
+                best = min(best, float(part.min()))
+        out[g] = best
     return out
 
 
@@ -80,10 +81,14 @@ class CellSearch:
         self.shape = (h, w)
         self.reach = np.isfinite(costs)
         self.fresh = np.ones((h, w), bool)
-        if len(past):
-            rr, cc = np.mgrid[0:h, 0:w]
-            for r, c in past:
-                self.fresh &= (rr - r) ** 2 + (cc - c) ** 2 > revisit_px**2
+        k = int(np.ceil(revisit_px)) + 1  # each past measurement clears only the cells near it
+        for r, c in past:
+            r0, r1 = max(int(np.floor(r)) - k, 0), min(int(np.ceil(r)) + k + 1, h)
+            c0, c1 = max(int(np.floor(c)) - k, 0), min(int(np.ceil(c)) + k + 1, w)
+            if r0 >= r1 or c0 >= c1:
+                continue
+            rr, cc = np.mgrid[r0:r1, c0:c1]
+            self.fresh[r0:r1, c0:c1] &= (rr - r) ** 2 + (cc - c) ** 2 > revisit_px**2
         self.tr, self.tc = float(target_uv[1]) - 0.5, float(target_uv[0]) - 0.5
         self.spent = False
 
