@@ -29,9 +29,10 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     a room's edge), and not within ``edge_px`` of a box in ``unvisited`` (visiting that room will show it).
     A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
     is open space, whatever the boxes say, unless a room measured whole holds it. ``extra``: frontiers seen
-    earlier (:mod:`.frontier_memory`), hidden only by a room still to visit (on ``grid`` a box far from the
-    scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make it
-    look measured whole)."""
+    earlier (:mod:`.frontier_memory`), hidden by a room still to visit, and by a room box measured from
+    inside (a pose of ``poses`` in it) unless the laser ran out of range at it (on ``grid`` a box far from
+    the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
+    it look measured whole)."""
     frontiers = find_frontiers(grid, min_size=min_size)
     m = edge_px
     rooms = list(topo.rooms.values())
@@ -51,12 +52,20 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     def inside(uv, b: np.ndarray) -> np.ndarray:
         return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
 
+    def measured_in(k: np.ndarray) -> bool:
+        """Whether a pose lies in one of the boxes ``k``."""
+        if not len(far) or not len(k):
+            return False
+        b = boxes[k]
+        u, v = far[:, 1:2].T + 0.5, far[:, 0:1].T + 0.5
+        return bool(((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any())
+
     def hidden(f, seen_now: bool = True) -> bool:
         uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
         if inside(uv, pending).any():
             return True
         if not seen_now:
-            return False
+            return measured_in(np.nonzero(inside(uv, boxes))[0]) and not _out_of_range(f, far, range_px)
         if (exact & inside(uv, boxes)).any():
             return True
         if _out_of_range(f, far, range_px):
