@@ -139,7 +139,7 @@ class TopoStrategy:
     graph_frontiers: bool = True
     """``paper``/``compact``: the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (free
     space of the scan that no room of the graph explains); False: none, the paper's stop rule."""
-    frontier_memory: bool | str = False
+    frontier_memory: bool | str = "beyond_home"
     """``paper``/``compact`` with ``graph_frontiers``: open frontiers seen earlier are kept until a later
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
     (M1 counts their cells). ``"beyond_home"``: only in worlds whose free area exceeds
@@ -160,6 +160,7 @@ class TopoStrategy:
             if getattr(self, k) not in CHECK_VIEWS:
                 raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
         self._pred = None
+        self._memory = FrontierMemory()
 
     # --- episode hooks ---------------------------------------------------------------------------------
     def reset(self, world, rng) -> None:

@@ -30,7 +30,8 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
     is open space, whatever the boxes say, unless a room measured whole holds it. ``extra``: frontiers seen
     earlier (:mod:`.frontier_memory`), hidden by a room still to visit, and by a room box measured from
-    inside (a pose of ``poses`` in it) unless the laser ran out of range at it (on ``grid`` a box far from
+    inside (a pose of ``poses`` in it) and spanned by the laser from anywhere inside (its diagonal within
+    ``range_px``; a corridor is not) unless the laser ran out of range at it (on ``grid`` a box far from
     the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
     it look measured whole)."""
     frontiers = find_frontiers(grid, min_size=min_size)
@@ -53,7 +54,9 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
         return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
 
     def measured_in(k: np.ndarray) -> bool:
-        """Whether a pose lies in one of the boxes ``k``."""
+        """Whether a pose lies in one of the boxes ``k`` that the laser spans from anywhere inside."""
+        if range_px is not None and len(k):
+            k = k[np.hypot(boxes[k, 2] - boxes[k, 0], boxes[k, 3] - boxes[k, 1]) <= range_px]
         if not len(far) or not len(k):
             return False
         b = boxes[k]
