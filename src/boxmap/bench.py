@@ -1,5 +1,5 @@
-"""``python -m boxmap.bench {sim,pathing,model,data,decide,resume}``: speed benchmarks, one JSON object on
-stdout (``resume``: the kill / resume check of :mod:`boxmap.benches.resume`).
+"""``python -m boxmap.bench {sim,pathing,model,data,decide,explore,resume}``: speed benchmarks, one JSON
+object on stdout (``resume``: the kill / resume check of :mod:`boxmap.benches.resume`).
 
 ``plan`` is the old name of ``pathing`` (A* path planning) and still works.
 Ratios are measured side by side in one run (the reference is timed in the same process on the same
@@ -18,6 +18,7 @@ from pathlib import Path
 from boxmap import cli
 from boxmap.benches.data import bench_data
 from boxmap.benches.decide import bench_decide
+from boxmap.benches.explore import bench_explore
 from boxmap.benches.model import bench_model
 from boxmap.benches.pathing import bench_plan
 from boxmap.benches.resume import bench_resume
@@ -27,6 +28,7 @@ from boxmap.world.formats import read_plan
 from boxmap.world.generate import generate
 from boxmap.world.plans import plan_files
 from boxmap.world.raster import rasterize
+from boxmap.world.worlds import as_world, read_world, world_name
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,6 +74,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the stops' signals, in turn")
     r.add_argument("--seed", type=int, default=0, help="draws the kill steps")
     r.add_argument("--out", help="keep the runs in this folder (default: a temporary one)")
+    e = add("explore", "ms per update and per step of whole episodes against world size: a generated "
+            "plan beside --plan")
+    e.add_argument("--plan", help="plan file or occupancy map (ROS map_server YAML) to time beside the "
+                   "reference plan")
+    e.add_argument("--rooms", type=int, default=5, help="rooms of the generated reference plan (seed 0)")
+    e.add_argument("--strategies", nargs="+", default=["greedy", "frontier"])
+    e.add_argument("--mode", default="paper", help="graph strategies' mode (paper | compact | grid)")
+    e.add_argument("--seed", type=int, default=0, help="episode seed (start cell)")
     return p
 
 
@@ -110,6 +120,15 @@ def run_decide(args: argparse.Namespace) -> dict:
             "real_plans": "found" if real is not None else f"skipped ({args.data} absent)", "plans": res}
 
 
+def run_explore(args: argparse.Namespace) -> dict:
+    """The exploration-cost benchmark: the generated ``--rooms`` plan (seed 0) first, then ``--plan``."""
+    worlds = {f"generated-{args.rooms}-rooms": rasterize(generate(0, args.rooms))}
+    if args.plan:
+        plan = read_world(args.plan)
+        worlds[world_name(args.plan, plan)] = as_world(plan)
+    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed)
+
+
 def run_sim(args: argparse.Namespace) -> dict:
     """The laser benchmark on ``--plan`` (default: the generated plan of seed 0, five rooms)."""
     plan = read_plan(args.plan) if args.plan else generate(0, 5)
@@ -133,6 +152,7 @@ BENCHES = {
     "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
     "decide": run_decide,
     "resume": lambda a: bench_resume(a.steps, a.kills, a.every, a.workers, a.signals, a.seed, a.out),
+    "explore": run_explore,
 }
 """Sub-command -> ``(parsed arguments) -> result dict``."""
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier, reachable_cell
-from boxmap.geometry.pixel_boxes import box_cells, point_in_box
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.pathing import find_frontiers, frontier_rewards
 from boxmap.world.grid import UNKNOWN
 
@@ -22,36 +22,60 @@ def _out_of_range(f, far: np.ndarray, range_px: float | None) -> bool:
 
 
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
-                   unvisited=(), poses=(), range_px: float | None = None) -> list:
+                   unvisited=(), poses=(), range_px: float | None = None, extra=()) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
     room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
     already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
     a room's edge), and not within ``edge_px`` of a box in ``unvisited`` (visiting that room will show it).
     A frontier where the laser ran out of range (within 3 px of ``range_px`` from every pose of ``poses``)
-    is open space, whatever the boxes say, unless a room measured whole holds it."""
+    is open space, whatever the boxes say, unless a room measured whole holds it. ``extra``: frontiers seen
+    earlier (:mod:`.frontier_memory`), hidden by a room still to visit, and by a room box measured from
+    inside (a pose of ``poses`` in it) and spanned by the laser from anywhere inside (its diagonal within
+    ``range_px``; a corridor is not) unless the laser ran out of range at it (on ``grid`` a box far from
+    the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
+    it look measured whole)."""
     frontiers = find_frontiers(grid, min_size=min_size)
     m = edge_px
     rooms = list(topo.rooms.values())
-    known = [float((grid[box_cells(r.box, grid.shape)] != UNKNOWN).mean()) if not r.exact else 1.0
-             for r in rooms]
-    pending = [np.asarray(b, dtype=np.float64) + np.array([-m, -m, m, m]) for b in unvisited]
+    boxes = np.array([r.box for r in rooms], dtype=np.float64).reshape(-1, 4)
+    exact = np.array([bool(r.exact) for r in rooms], dtype=bool)
+    inner = boxes + np.array([m, m, -m, -m])
+    pending = np.array([np.asarray(b, dtype=np.float64) for b in unvisited]).reshape(-1, 4) \
+        + np.array([-m, -m, m, m])
     far = np.array(poses, dtype=np.float64).reshape(-1, 2)
+    known: dict[int, float] = {}  # the known share of a box, measured only for boxes holding a frontier
 
-    def hidden(f) -> bool:
+    def share(k: int) -> float:
+        if k not in known:
+            known[k] = float((grid[box_cells(rooms[k].box, grid.shape)] != UNKNOWN).mean())
+        return known[k]
+
+    def inside(uv, b: np.ndarray) -> np.ndarray:
+        return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
+
+    def measured_in(k: np.ndarray) -> bool:
+        """Whether a pose lies in one of the boxes ``k`` that the laser spans from anywhere inside."""
+        if range_px is not None and len(k):
+            k = k[np.hypot(boxes[k, 2] - boxes[k, 0], boxes[k, 3] - boxes[k, 1]) <= range_px]
+        if not len(far) or not len(k):
+            return False
+        b = boxes[k]
+        u, v = far[:, 1:2].T + 0.5, far[:, 0:1].T + 0.5
+        return bool(((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any())
+
+    def hidden(f, seen_now: bool = True) -> bool:
         uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
-        if any(point_in_box(uv, b) for b in pending):
+        if inside(uv, pending).any():
             return True
-        if any(r.exact and point_in_box(uv, r.box) for r in rooms):
+        if not seen_now:
+            return measured_in(np.nonzero(inside(uv, boxes))[0]) and not _out_of_range(f, far, range_px)
+        if (exact & inside(uv, boxes)).any():
             return True
         if _out_of_range(f, far, range_px):
             return False
-        for r, kn in zip(rooms, known, strict=True):
-            if not r.exact and point_in_box(uv, r.box + np.array([m, m, -m, -m])):
-                if kn >= known_share:
-                    return True
-        return False
+        return any(share(int(k)) >= known_share for k in np.nonzero(~exact & inside(uv, inner))[0])
 
-    return [f for f in frontiers if not hidden(f)]
+    return [f for f in frontiers if not hidden(f)] + [f for f in extra if not hidden(f, False)]
 
 
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:

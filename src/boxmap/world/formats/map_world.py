@@ -217,12 +217,13 @@ def world_graph(raster: Raster) -> dict:
             "adjacency": [list(p) for p in adjacency]}
 
 
-def reachable_free(raster: Raster, start_rc) -> np.ndarray:
+def reachable_free(world, start_rc) -> np.ndarray:
     """``bool [H, W]``: the free cells 4-connected to ``start_rc`` through free cells (what a robot starting
-    there can reach and see; free space elsewhere is not counted). Empty when the start is not free."""
-    free = raster.occupancy == FREE
+    there can reach and see; free space elsewhere is not counted). Empty when the start is not free.
+    ``world``: a :class:`Raster` or its occupancy array."""
+    free = np.asarray(getattr(world, "occupancy", world)) == FREE
     r, c = int(start_rc[0]), int(start_rc[1])
-    if not raster.spec.contains_cell((r, c)) or not free[r, c]:
+    if not (0 <= r < free.shape[0] and 0 <= c < free.shape[1]) or not free[r, c]:
         return np.zeros(free.shape, dtype=bool)
     _, comp = cv2.connectedComponents(free.astype(np.uint8), connectivity=4)
     return comp == comp[r, c]
