@@ -49,6 +49,9 @@ from boxmap.world.worlds import largest_free_component
 
 HOME_AREA_M2 = 16.8 * 16.8
 """Free area up to which the episode caps stand as configured: the generator's largest footprint (a home)."""
+BEYOND_HOME_CANVAS_M2 = 1.5 * HOME_AREA_M2
+"""Map canvas (grid rows x columns x resolution²) beyond which a strategy takes its world for larger than a
+home: the generator's homes, margins included, stay under 330 m² (12 rooms); the ipa maps start at 570."""
 
 
 @dataclass

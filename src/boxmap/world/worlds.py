@@ -104,7 +104,7 @@ def load_worlds(folder: str | Path, n: int | None = None) -> list[tuple[str, Ras
     for f in world_files(folder)[: n or None]:
         try:
             plan = read_world(f)
-            out.append((world_name(f, plan), as_world(plan)))
+            out.append((world_name(f, None), as_world(plan)))  # named by file, as load_plans names them
         except BoxMapError as e:
             print(f"skipping {f}: {e}", file=sys.stderr)
     if not out:

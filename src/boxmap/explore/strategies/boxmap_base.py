@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.explore.episode import HOME_AREA_M2, Decision, EpisodeState
+from boxmap.explore.episode import BEYOND_HOME_CANVAS_M2, Decision, EpisodeState
 from boxmap.explore.strategies.frontier_memory import FrontierMemory, scan_range_frontiers
 from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
@@ -66,7 +66,6 @@ from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
 from boxmap.pathing import DEFAULT_MIN_FRONTIER, astar_mask, dijkstra_costs, traversable_mask
-from boxmap.world.grid import FREE
 
 
 @dataclass
@@ -149,8 +148,8 @@ class TopoStrategy:
     frontier_memory: bool | str = "beyond_home"
     """``paper``/``compact`` with ``graph_frontiers``: open frontiers seen earlier are kept until a later
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
-    (M1 counts their cells). ``"beyond_home"``: only in worlds whose free area exceeds
-    :data:`~boxmap.explore.episode.HOME_AREA_M2` (where the episode caps scale too)."""
+    (M1 counts their cells). ``"beyond_home"``: only on maps whose canvas exceeds
+    :data:`~boxmap.explore.episode.BEYOND_HOME_CANVAS_M2` (the strategy never sees the plan's free space)."""
     name: str = "greedy"
 
     def __post_init__(self) -> None:
@@ -202,9 +201,10 @@ class TopoStrategy:
         self._grid_bytes = int(spec.shape[0] * spec.shape[1])
         self._grid = None
         self._memory = FrontierMemory()
-        area = float(np.count_nonzero(world.occupancy == FREE)) * self._resolution ** 2
+        # sealed from the plan: the map's canvas says how large the world is, not its free space
+        canvas = float(spec.shape[0] * spec.shape[1]) * self._resolution ** 2
         self._remembers = self.frontier_memory is True or (self.frontier_memory == "beyond_home"
-                                                           and area > HOME_AREA_M2)
+                                                           and canvas > BEYOND_HOME_CANVAS_M2)
 
     def keeps_grid(self) -> bool:
         """Whether the accumulated map is kept from step to step (``grid`` mode, or Hybrid's input)."""
