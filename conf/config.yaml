@@ -20,8 +20,7 @@ task_name: train
 # `ckpt_path=last` finds ${paths.ckpt_dir}/last.ckpt
 run_name: ${model.name}-${loss.mode}
 seed: 0
-# torch threads of the training process: auto = the CPUs it may use (affinity, cgroup quota) less the data
-# workers, at least 1; or a number
+# torch threads of the training process: auto = the CPUs it may use (affinity, cgroup quota); or a number
 torch_threads: auto
 ckpt_path: null
 # the metric an hparams search optimises (returned by train())

@@ -1,4 +1,4 @@
-"""Training threads: the CPUs granted, less the data workers."""
+"""Training threads: the CPUs granted (affinity mask, cgroup quota)."""
 
 import pytest
 
@@ -6,15 +6,13 @@ from boxmap.errors import BoxMapError
 from boxmap.training import threads
 
 
-def test_auto_leaves_a_core_per_data_worker(monkeypatch):
+def test_auto_takes_the_cpus_granted(monkeypatch):
     monkeypatch.setattr(threads, "available_cpus", lambda: 4)
-    assert threads.training_threads("auto", 1) == 3
-    assert threads.training_threads("auto", 8) == 1
-    assert threads.training_threads(None, 0) == 4
-    assert threads.training_threads(2, 1) == 2
+    assert threads.training_threads("auto") == threads.training_threads(None) == 4
+    assert threads.training_threads(2) == 2
     for bad in (0, -1, "many"):
         with pytest.raises(BoxMapError, match="torch_threads"):
-            threads.training_threads(bad, 1)
+            threads.training_threads(bad)
 
 
 def test_a_cgroup_quota_caps_the_affinity_mask(monkeypatch, tmp_path):

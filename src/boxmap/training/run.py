@@ -48,7 +48,7 @@ def _instantiate_list(node) -> list:
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the model described by ``cfg``; return the final metrics."""
     pl.seed_everything(int(cfg.seed), workers=True, verbose=False)  # stderr: errors only
-    set_training_threads(cfg.get("torch_threads", "auto"), int(cfg.data.get("num_workers", 0) or 0))
+    set_training_threads(cfg.get("torch_threads", "auto"))
     if torch.cuda.is_available():  # on CPUs "medium" routes matmuls through slow bf16 paths
         torch.set_float32_matmul_precision("medium")
     ckpt = resolve_ckpt(cfg)

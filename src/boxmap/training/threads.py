@@ -1,8 +1,9 @@
-"""How many torch threads the training process runs: the CPUs it may use, less its data workers.
+"""How many torch threads the training process runs: the CPUs it may use.
 
-``os.cpu_count()`` counts the host's CPUs, not the ones a container or a scheduler grants (the affinity
-mask and a cgroup CPU quota), and a training process whose intra-op threads outnumber the free cores
-waits on descheduled threads at every parallel region while its data workers run episodes beside it.
+torch sizes its thread pool from the CPUs it sees, not from the ones a container or a scheduler grants (the
+affinity mask and a cgroup CPU quota); a process whose intra-op threads outnumber its cores waits on
+descheduled threads at every parallel region. Counting the data workers against it cost more than it
+saved on 2 cores (docs/results.md): the streaming worker idles most of the time.
 """
 
 from __future__ import annotations
@@ -42,11 +43,10 @@ def available_cpus() -> int:
     return max(1, n)
 
 
-def training_threads(setting, num_workers: int) -> int:
-    """``torch_threads`` of the config: ``auto`` (available CPUs less the data workers, at least 1) or a
-    positive number."""
+def training_threads(setting) -> int:
+    """``torch_threads`` of the config: ``auto`` (:func:`available_cpus`) or a positive number."""
     if setting in (None, "auto"):
-        return max(1, available_cpus() - max(int(num_workers), 0))
+        return available_cpus()
     try:
         n = int(setting)
     except (TypeError, ValueError):
@@ -56,8 +56,8 @@ def training_threads(setting, num_workers: int) -> int:
     return n
 
 
-def set_training_threads(setting, num_workers: int) -> int:
+def set_training_threads(setting) -> int:
     """Set torch's intra-op threads for training (:func:`training_threads`); returns the number."""
-    n = training_threads(setting, num_workers)
+    n = training_threads(setting)
     torch.set_num_threads(n)
     return n
