@@ -13,7 +13,7 @@ FLOORS = {"paper": {"room_recall": 0.7, "ssim": 0.6}, "grid": {"room_recall": 0.
 
 def run(out, mode, strategies):
     return evaluate(compose("evaluate", [
-        "eval.split=val", "eval.n_plans=4", "eval.n_starts=1", f"eval.strategies=[{','.join(strategies)}]",
+        "eval.split=val", "eval.n_plans=12", "eval.n_starts=1", f"eval.strategies=[{','.join(strategies)}]",
         f"eval.mode={mode}", "eval.progress=false", "eval.figures=false", f"out={out}"]))["strategies"]
 
 
@@ -26,7 +26,7 @@ def frontier(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["paper", "grid"])
 def test_greedy_beats_frontier_and_finds_the_rooms(tmp_path, frontier, mode):
     greedy = run(tmp_path, mode, ["greedy"])["greedy"]
-    assert greedy["episodes"] == frontier["episodes"] == 4
+    assert greedy["episodes"] == frontier["episodes"] == 12
     assert greedy["steps"] < frontier["steps"]
     assert greedy["room_recall"] >= FLOORS[mode]["room_recall"]
     assert greedy["ssim"] >= FLOORS[mode]["ssim"]
