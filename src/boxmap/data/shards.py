@@ -117,9 +117,6 @@ def decode_shard(arrays, gamma_px: float, path: str | Path = "<shard>") -> list[
     missing = [k for k in _REQUIRED if k not in arrays]
     if missing or ("sdf_half_px" not in arrays and "sdf" not in arrays):
         raise FormatError(path, f"not a BoxMap shard: missing arrays {missing or ['sdf_half_px']}")
-    odd = [k for k in arrays if np.asarray(arrays[k]).dtype.kind not in "biuf"]
-    if odd:  # complex, object or string arrays would be cast (or fail) below
-        raise FormatError(path, f"not a BoxMap shard: arrays {sorted(odd)} are not numbers")
     try:
         inp = np.asarray(arrays["input"])
         sdf = (
