@@ -21,6 +21,16 @@ from boxmap.model.weights import default_weights_path, export_weights, load_net,
 WEIGHTS_HELP = "weights or checkpoint (default: the shipped model)"
 
 
+def _held_out_args(p: argparse.ArgumentParser, plans: bool = True, crops: int = 64,
+                   crops_help: str = "crops (frontier-episode measurements)") -> None:
+    """The weights and held-out crops arguments that score, calibration and show share."""
+    p.add_argument("path", nargs="?", help=WEIGHTS_HELP)
+    p.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
+    if plans:
+        p.add_argument("--plans", type=int, default=16, help="generated plans of the split")
+    p.add_argument("--crops", type=int, default=crops, help=crops_help)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = cli.parser("python -m boxmap.predict", "Export, inspect, score or picture BoxMap model weights.")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -35,10 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
         "score", help="room and door F1 on held-out crops, raw and refined on the measured map (JSON)",
         formatter_class=fmt,
     )
-    c.add_argument("path", nargs="?", help=WEIGHTS_HELP)
-    c.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
-    c.add_argument("--plans", type=int, default=16, help="generated plans of the split")
-    c.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
+    _held_out_args(c)
     c.add_argument(
         "--inputs", default="pretrain", choices=INPUTS,
         help="channel 0 of the crops: the accumulated measurements (pre-training) or the model's own "
@@ -50,10 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
         "calibration", help="reliability diagram of the room existence probability on held-out crops (PNG "
         "and JSON)", formatter_class=fmt,
     )
-    k.add_argument("path", nargs="?", help=WEIGHTS_HELP)
-    k.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
-    k.add_argument("--plans", type=int, default=16, help="generated plans of the split")
-    k.add_argument("--crops", type=int, default=64, help="crops (frontier-episode measurements)")
+    _held_out_args(k)
     k.add_argument("--inputs", nargs="+", default=list(INPUTS), choices=INPUTS,
                    help="input kinds, a panel each")
     k.add_argument("--out", required=True, help="output PNG (the numbers beside it, .json)")
@@ -62,9 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         "show", help="figure of held-out crops: input, ground-truth and predicted TSDF, boxes (PNG)",
         formatter_class=fmt,
     )
-    s.add_argument("path", nargs="?", help=WEIGHTS_HELP)
-    s.add_argument("--split", default="val", choices=["val", "test"], help="held-out plan seeds")
-    s.add_argument("--crops", type=int, default=4, help="crops (rows of the figure)")
+    _held_out_args(s, plans=False, crops=4, crops_help="crops (rows of the figure)")
     s.add_argument("--inputs", default="pretrain", choices=INPUTS, help="channel 0 of the crops (see score)")
     s.add_argument("--out", required=True, help="output PNG")
     return p

@@ -35,11 +35,11 @@ def _rooms_by_class(ax, world, classes: list[str]) -> None:
     ax.imshow(img, extent=_extent(world), interpolation="nearest")
 
 
-def _boxes(ax, graph, world, colour: str) -> None:
+def _boxes(ax, plt, graph, world, colour: str) -> None:
     r = world.spec.resolution
     for room in graph.rooms.values():
         u0, v0, u1, v1 = np.asarray(room.box) * r
-        ax.add_patch(pyplot().Rectangle((u0, v0), u1 - u0, v1 - v0, fill=False, ec=colour, lw=1.0))
+        ax.add_patch(plt.Rectangle((u0, v0), u1 - u0, v1 - v0, fill=False, ec=colour, lw=1.0))
 
 
 def worst_figure(rows, out: str | Path) -> Path:
@@ -58,7 +58,7 @@ def worst_figure(rows, out: str | Path) -> Path:
         ax.set_title(f"{ep['plan']} start {ep['start_index']}: ground-truth rooms by class", fontsize=9)
         ax = axes[i, 1]
         ax.imshow(map_image(net_res.final_grid), extent=_extent(world), interpolation="nearest")
-        _boxes(ax, net_graph, world, "tab:orange")
+        _boxes(ax, plt, net_graph, world, "tab:orange")
         _path(ax, net_res, world, "tab:green", "path")
         ax.set_title(f"network: {ep['steps']['network']} steps, room recall "
                      f"{ep['room_recall']['network']:.2f} (measured map, final rooms)", fontsize=9)
