@@ -28,12 +28,8 @@ def rooms_measured(world, res) -> set:
     return {int(world.room_id[r, c]) for r, c in res.poses} - {-1}
 
 
-class Blindfolded:
-    """Runs ``inner`` on a state whose accumulated map is all OCCUPIED; with ``real_reach`` its path lengths
-    (``_reach``: the A* planning of ``paper`` mode) still come from the real map, and nothing else does."""
-
-    def __init__(self, inner: TopoStrategy, real_reach: bool):
-        self.inner, self.real_reach, self.name = inner, real_reach, inner.name
+class Wrapped:
+    """A strategy that hands the episode's hooks to ``self.inner`` (the wrappers below change ``decide``)."""
 
     def reset(self, spec, rng, start=None):
         self.inner.reset(spec, rng, start)
@@ -44,6 +40,14 @@ class Blindfolded:
 
     def see_ground_truth(self, world, true_pose=None):
         self.inner.see_ground_truth(world, true_pose)
+
+
+class Blindfolded(Wrapped):
+    """Runs ``inner`` on a state whose accumulated map is all OCCUPIED; with ``real_reach`` its path lengths
+    (``_reach``: the A* planning of ``paper`` mode) still come from the real map, and nothing else does."""
+
+    def __init__(self, inner: TopoStrategy, real_reach: bool):
+        self.inner, self.real_reach, self.name = inner, real_reach, inner.name
 
     def memory_bytes(self):
         return self.inner.memory_bytes()
@@ -111,22 +115,12 @@ def _big_arrays(obj, size: int, seen=None, where="strategy") -> list[str]:
     return [p for k, v in items for p in _big_arrays(v, size, seen, f"{where}.{k}")]
 
 
-class Recorder:
+class Recorder(Wrapped):
     """``inner`` that records, after each decision, the map-sized arrays it keeps (its predictor aside:
     the ground-truth stand-in for the network holds the world)."""
 
     def __init__(self, inner):
         self.inner, self.name, self.kept = inner, inner.name, []
-
-    def reset(self, spec, rng, start=None):
-        self.inner.reset(spec, rng, start)
-
-    @property
-    def uses_ground_truth(self):
-        return self.inner.uses_ground_truth
-
-    def see_ground_truth(self, world, true_pose=None):
-        self.inner.see_ground_truth(world, true_pose)
 
     def decide(self, state):
         d = self.inner.decide(state)
