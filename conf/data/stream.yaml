@@ -14,6 +14,7 @@ explore:
 labels:
   min_observed: 0.05
   min_observed_door: 0.25
+  behind_doors: false  # also the rooms behind a measured door from a labelled room
 train:
   n_plans: 400
   starts_per_plan: 1

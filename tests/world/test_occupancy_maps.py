@@ -20,7 +20,6 @@ from boxmap.world.formats import (
     reachable_free,
     read_map,
     read_plan,
-    read_world,
     resample,
     write_map,
 )
@@ -30,6 +29,7 @@ from boxmap.world.generate import generate
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 from boxmap.world.raster import rasterize
 from boxmap.world.render_map import render_map
+from boxmap.world.worlds import read_world
 
 CODES = st.sampled_from([UNKNOWN, FREE, OCCUPIED])
 

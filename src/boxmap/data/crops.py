@@ -18,7 +18,10 @@ Boxes are kept when at least ``min_visible`` of their area (and 2 px of each sid
 and, with ``min_observed`` (rooms) / ``min_observed_door`` (doors) > 0, when at least that share of their
 pixels inside the crop is known in the input (either channel): a room nobody has seen any of cannot be
 predicted from the input, so it is not a label (a room glimpsed through a door is). A door is kept only
-when its two rooms are.
+when its two rooms are. With ``behind_doors``, a room that is not measured itself is still a label when a
+door from a labelled room into it is: a measured doorway says a room lies behind it, and a robot that
+stops measuring early needs the network to put one there (its extent is the ground truth, clipped to the
+crop, as for every partly seen room).
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ class CropMaker:
         min_visible: float = 0.3,
         min_observed: float = 0.0,
         min_observed_door: float = 0.0,
+        behind_doors: bool = False,
     ):
         self.world = world
         self.gamma_px = float(gamma_px)
@@ -52,11 +56,22 @@ class CropMaker:
         self.min_visible = float(min_visible)
         self.min_observed = float(min_observed)
         self.min_observed_door = float(min_observed_door)
+        self.behind_doors = bool(behind_doors)
         self.sdf = signed_distance(world.occupancy, SDF_CLIP_PX)
 
     def crop_boxes(self, boxes_px: np.ndarray, pose_rc) -> tuple[np.ndarray, np.ndarray]:
         """Continuous-pixel world boxes -> (normalised clipped crop boxes, kept mask)."""
         return crop_boxes(boxes_px, pose_rc, self.size, self.min_visible)
+
+    def _rooms_behind(self, rkeep: np.ndarray, dkeep: np.ndarray) -> np.ndarray:
+        """Rooms reached through a kept door from a room that is a label by measurement."""
+        labelled = set(self.world.room_box_room[rkeep].tolist())
+        behind = [
+            b if a in labelled else a
+            for (a, b), keep in zip(self.world.door_rooms.tolist(), dkeep.tolist(), strict=True)
+            if keep and (a in labelled) != (b in labelled)
+        ]
+        return np.asarray(behind, dtype=np.int64)
 
     def sample(
         self, prev_map: np.ndarray | None, scan_map: np.ndarray, pose_rc, plan_id: int = 0, ch0=None
@@ -80,10 +95,13 @@ class CropMaker:
         db, dkeep = self.crop_boxes(w.door_boxes, pose_rc)
         if self.min_observed > 0 or self.min_observed_door > 0:
             known = ((prev if prev is not None else ch0) != 0) | (ch1 != 0)  # measured, not predicted
+            in_crop = rkeep.copy()
             if self.min_observed > 0:
                 rkeep &= observed_fraction(rb, known) >= self.min_observed
             if self.min_observed_door > 0:
                 dkeep &= observed_fraction(db, known) >= self.min_observed_door
+            if self.behind_doors:
+                rkeep |= in_crop & np.isin(w.room_box_room, self._rooms_behind(rkeep, dkeep))
         room_ids = w.room_box_room[rkeep]
         present = set(room_ids.tolist())
         dkeep &= np.array([a in present and b in present for a, b in w.door_rooms], dtype=bool).reshape(-1)

@@ -13,8 +13,8 @@ format                extension   what                                          
 Occupancy maps are not floorplans: :func:`detect_format` names them (``ros-map`` for ``.yaml``/``.yml``,
 ``map-image`` for ``.pgm``, ``ipa-gt`` for ``NAME_gt_segmentation.png``) and :func:`read_plan` refuses them;
 :func:`read_any_map` reads them into an :class:`~.occupancy.OccupancyMap` (:mod:`.occupancy`, :mod:`.ipa`)
-and :func:`read_world` turns any plan or map file into the simulator's
-:class:`~boxmap.world.raster.Raster` (:func:`~.map_world.map_world` for maps).
+and :func:`~.map_world.map_world` turns one into the simulator's :class:`~boxmap.world.raster.Raster`
+(:func:`boxmap.world.worlds.read_world` is the one reader of any plan or map file).
 
 :func:`read_plan` detects the format by extension and, for ``.json``, by the keys (``"format":
 "boxmap-floorplan"`` -> native, ``"verts"`` -> HouseExpo, ``"room_type"`` + ``"boxes"`` -> House-GAN++).
@@ -41,8 +41,6 @@ from boxmap.world.formats.map_image import read_labels
 from boxmap.world.formats.map_world import map_world, reachable_free
 from boxmap.world.formats.occupancy import OccupancyMap, read_map, resample, write_map
 from boxmap.world.formats.openings import door_box, find_openings
-from boxmap.world.grid import DEFAULT_RESOLUTION
-from boxmap.world.raster import Raster, rasterize
 
 FORMATS: dict[str, dict] = {
     "native": {"extensions": (".json",), "read": native.read, "loads": native.loads, "write": native.write},
@@ -160,14 +158,6 @@ def read_rooms(path) -> np.ndarray:
     return read_labels(path)
 
 
-def read_world(path, resolution: float = DEFAULT_RESOLUTION, map_resolution: float | None = None) -> Raster:
-    """The simulator world of any plan or map file at ``resolution`` m/px: :func:`map_world` of a map
-    (:func:`is_map_file`), :func:`rasterize` of a floorplan."""
-    if is_map_file(path, map_resolution):
-        return map_world(read_any_map(path, map_resolution), resolution)
-    return rasterize(read_plan(path), resolution=resolution)
-
-
 __all__ = [
     "FORMATS",
     "MAP_FORMATS",
@@ -190,7 +180,6 @@ __all__ = [
     "read_map",
     "read_plan",
     "read_rooms",
-    "read_world",
     "resample",
     "write_map",
     "write_plan",
