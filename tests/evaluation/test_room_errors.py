@@ -47,7 +47,8 @@ def test_error_analysis_writes_its_classes_for_every_ground_truth_room(tmp_path)
     from boxmap.evaluation.error_analysis import main
 
     out = tmp_path / "err"
-    assert main(["--out", str(out), "--worst", "1", "--no-progress", "eval.n_plans=1", "eval.n_starts=1"]) == 0
+    args = ["--out", str(out), "--worst", "1", "--no-progress", "eval.n_plans=1", "eval.n_starts=1"]
+    assert main(args) == 0
     data = json.loads((out / "errors.json").read_text())
     (ep,) = data["episodes"]
     t = data["totals"]
