@@ -1,4 +1,4 @@
-"""Which boxes of a crop are labels: measured rooms, with ``behind_doors`` also those behind a measured door."""
+"""Which boxes of a crop are labels: measured rooms, and with ``behind_doors`` those behind a seen door."""
 
 import numpy as np
 import pytest
