@@ -6,6 +6,7 @@ from torchrl.envs.utils import check_env_specs
 from boxmap.explore.env import ExplorationEnv, StrategyPolicy
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.strategies import make_strategy
+from boxmap.world.floorplan import Box, Floorplan, Room
 from boxmap.world.generate import generate
 from boxmap.world.raster import rasterize
 
@@ -43,3 +44,14 @@ def test_max_steps_truncates_without_moving():
     roll = env.rollout(100, StrategyPolicy(env, make_strategy("frontier")))
     assert bool(roll["next", "truncated"][-1]) and not bool(roll["next", "terminated"][-1])
     assert float(roll["next", "reward"][-1]) == 0.0 and env.steps <= 30
+
+
+def test_truncation_follows_the_caps_scaled_to_the_world():
+    """A hall of two homes' area gets twice the measurements before the env truncates (ExploreConfig.for_world)."""
+    hall = rasterize(Floorplan((Room((Box(0.5, 0.5, 24.5, 24.5),)),)))
+    env = ExplorationEnv(hall, seed=0, config=ExploreConfig(max_updates=2))
+    env.set_seed(3)
+    roll = env.rollout(100, StrategyPolicy(env, make_strategy("frontier")))
+    cap = env.episode.config.max_updates
+    assert cap > 2 * 2  # 576 m² of free area over a home's 282
+    assert bool(roll["next", "truncated"][-1]) and env.gmap.n_updates == cap
