@@ -47,7 +47,7 @@ def test_max_steps_truncates_without_moving():
 
 
 def test_truncation_follows_the_caps_scaled_to_the_world():
-    """A hall of two homes' area gets twice the measurements before the env truncates (ExploreConfig.for_world)."""
+    """A hall of two homes' area gets twice the measurements before the env truncates (for_world)."""
     hall = rasterize(Floorplan((Room((Box(0.5, 0.5, 24.5, 24.5),)),)))
     env = ExplorationEnv(hall, seed=0, config=ExploreConfig(max_updates=2))
     env.set_seed(3)

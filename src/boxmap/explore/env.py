@@ -118,8 +118,8 @@ class ExplorationEnv(EnvBase):
             reward, terminated = -float(self.episode.last_path.steps), not find_frontiers(self.gmap.grid)
         else:  # the policy's "stop", or "max_steps" (the robot stays)
             reward, terminated = 0.0, stop != "max_steps"
-        truncated = (not terminated) and (stop == "max_steps" or self.gmap.n_updates >= self.episode.config.max_updates
-                                          or self.n_actions >= self.max_actions)
+        capped = self.gmap.n_updates >= self.episode.config.max_updates or self.n_actions >= self.max_actions
+        truncated = (not terminated) and (stop == "max_steps" or capped)
         return reward, terminated, truncated
 
     # --- EnvBase ---------------------------------------------------------------------------------------
