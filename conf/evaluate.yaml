@@ -13,6 +13,7 @@ defaults:
 
 eval:
   plans: null            # a folder of plan files of any supported format; null: generated test plans
+  plans_split: all       # a folder's files: all | train | val | test (a stable hash of each file's path)
   split: test            # generated plans: test (seeds 1_100_000 + k) or val (1_000_000 + k, for tuning)
   n_plans: 41            # generated: the first n of the split; folder: its first n files
   n_rooms: 5             # rooms of the generated plans

@@ -325,18 +325,8 @@ def test_rplan_png_synthetic(tmp_path):
 # ------------------------------------------------------------------------------------------------------
 # R2V
 # ------------------------------------------------------------------------------------------------------
-R2V_SMALL = """\
-0\t0\t200\t0\twall\t1\t1
-200\t0\t200\t100\twall\t1\t1
-200\t100\t0\t100\twall\t1\t1
-0\t100\t0\t0\twall\t1\t1
-100\t0\t100\t100\twall\t1\t1
-100\t30\t100\t70\tdoor\t1\t1
-0\t40\t0\t80\tdoor\t1\t1
-40\t40\t60\t50\tbedroom\t1\t1
-140\t40\t160\t50\tkitchen\t1\t1
-150\t60\t160\t70\ttoilet\t1\t1
-"""
+R2V_SMALL = (Path(__file__).parents[1] / "samples" / "r2v_two_rooms.txt").read_text()
+"""Two rooms, a door between them and one to the outside (shared with the fuzz suite)."""
 
 
 def test_r2v_scale_from_doors_and_from_parameter(tmp_path):

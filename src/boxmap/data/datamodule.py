@@ -31,7 +31,8 @@ class BoxMapDataModule(pl.LightningDataModule):
     gamma_px: TSDF truncation of the targets.
     n_rooms: rooms per generated plan, an int or an inclusive ``[lo, hi]`` range.
     shards: a folder of pre-built shards (``data_pipeline.build``); not streamed then.
-    plans: a folder of plan files to explore instead of generated plans (split by file order).
+    plans: a folder of plan files to explore instead of generated plans; each split reads its own part
+        of it (:func:`boxmap.world.plans.folder_split`).
     seed: base of every random draw of the streams.
     explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides for the data episodes.
     labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing the label boxes (``min_observed``...).
@@ -87,7 +88,7 @@ class BoxMapDataModule(pl.LightningDataModule):
                 gamma_px=self.gamma_px,
             )
         if self.plans:
-            source = PlanSource(n_plans=n_plans, folder=self.plans)
+            source = PlanSource(n_plans=n_plans, folder=self.plans, split=split)
         else:
             source = PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=self.n_rooms)
         cls, extra = ExplorationCrops, {}

@@ -1,18 +1,21 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
 Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split is
-``generate(start + k, n_rooms)``. Folders hold plan files of any supported format and occupancy maps
-(:mod:`boxmap.world.worlds` reads both), taken in sorted order.
+``generate(start + k, n_rooms)``. Folders (and their subfolders) hold plan files of any supported format
+and occupancy maps (:mod:`boxmap.world.worlds` reads both), taken in sorted order; a folder's files split
+into train / val / test by a stable hash of each file's path relative to the folder (``FOLDER_SPLITS``),
+so a file keeps its split when files are added or removed.
 """
 
 from __future__ import annotations
 
 import sys
+import zlib
 from pathlib import Path
 
 from boxmap.errors import BoxMapError
 from boxmap.world.generate import generate
-from boxmap.world.worlds import read_world, world_files
+from boxmap.world.worlds import file_world_name, read_world, world_files
 
 SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
 """Disjoint generator-seed ranges of the splits."""
@@ -25,10 +28,25 @@ def split_start(split: str, what: str = "split") -> int:
     return SPLITS[split][0]
 
 
-def plan_files(folder: str | Path) -> list[Path]:
-    """The plan and map files of ``folder`` (known suffixes), sorted
-    (:func:`~boxmap.world.worlds.world_files`)."""
-    return world_files(folder)
+FOLDER_SPLITS = {"train": (0, 60), "val": (60, 80), "test": (80, 100)}
+"""Percent buckets of a folder's files per split: ``crc32(relative path) % 100`` in ``[lo, hi)``."""
+
+
+def folder_split(relative_path: str | Path) -> str:
+    """The split of a folder's file (its path relative to the folder, as POSIX)."""
+    bucket = zlib.crc32(Path(relative_path).as_posix().encode()) % 100
+    return next(name for name, (lo, hi) in FOLDER_SPLITS.items() if lo <= bucket < hi)
+
+
+def plan_files(folder: str | Path, split: str = "all") -> list[Path]:
+    """The plan and map files of ``folder`` (known suffixes, subfolders included), sorted
+    (:func:`~boxmap.world.worlds.world_files`): all of them, or those of ``split`` (:func:`folder_split`)."""
+    files = world_files(folder)
+    if split == "all":
+        return files
+    if split not in FOLDER_SPLITS:
+        raise BoxMapError(f"a folder's split must be all or one of {sorted(FOLDER_SPLITS)}, got {split!r}")
+    return [f for f in files if folder_split(f.relative_to(folder)) == split]
 
 
 def rooms_of_seed(seed: int, n_rooms: int | tuple[int, int]) -> int:
@@ -49,14 +67,16 @@ class PlanSource:
         seed_start: int = 0,
         n_rooms: int | tuple[int, int] = 5,
         folder: str | None = None,
+        split: str = "all",
     ):
         self.folder = folder
         self.seed_start = int(seed_start)
         self.n_rooms = n_rooms
         if folder is not None:
-            files = plan_files(folder)
+            files = plan_files(folder, split)
             if not files:
-                raise FileNotFoundError(2, "no plan files", str(folder))
+                what = "no plan files" if split == "all" else f"no plan files in its {split} part"
+                raise FileNotFoundError(2, what, str(folder))
             self.files = files[:n_plans] if n_plans else files
             self.n_plans = len(self.files)
         else:
@@ -70,7 +90,7 @@ class PlanSource:
 
     def name(self, k: int) -> str:
         if self.files is not None:
-            return self.files[k].stem
+            return file_world_name(self.folder, self.files[k])
         seed = self.seed_start + k
         return f"gen-{seed}-{rooms_of_seed(seed, self.n_rooms)}"
 
@@ -82,25 +102,27 @@ class PlanSource:
 
 
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
-               split: str = "test") -> list[tuple[str, object]]:
+               split: str = "test", plans_split: str = "all") -> list[tuple[str, object]]:
     """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings
     without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files
-    of a folder (:func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped, a line on stderr)."""
+    of a folder, all of them or those of ``plans_split`` (:func:`plan_files`; read by
+    :func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped, a line on stderr)."""
     if plans:
         folder = Path(plans)
         if not folder.is_dir():
             raise BoxMapError(f"{folder}: eval.plans is not a folder")
-        files = plan_files(folder)
+        files = plan_files(folder, plans_split)
         if n_plans:
             files = files[: int(n_plans)]
         out = []
         for f in files:
             try:
-                out.append((f.stem, read_world(f)))
+                out.append((file_world_name(folder, f), read_world(f)))
             except BoxMapError as e:
                 print(f"skipping {f}: {e}", file=sys.stderr)
         if not out:
-            raise BoxMapError(f"{folder}: no readable plan files")
+            part = "" if plans_split == "all" else f" in its {plans_split} part"
+            raise BoxMapError(f"{folder}: no readable plan files{part}")
         return out
     source = PlanSource(int(n_plans or 41), split_start(split, "eval.split"), int(n_rooms))
     return [(source.name(k), source.get(k)) for k in range(len(source))]

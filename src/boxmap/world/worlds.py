@@ -60,6 +60,15 @@ def as_world(plan_or_world) -> Raster:
     return rasterize(plan_or_world)
 
 
+def file_world_name(folder, path) -> str:
+    """The name of world file ``path`` of ``folder``: its stem (an ipa ground truth: its map's), and for a
+    file in a subfolder its relative path joined by ``-`` (datasets such as R2V name every file 0001.txt)."""
+    rel = Path(path).relative_to(folder)
+    if len(rel.parts) == 1:
+        return world_name(path, None)
+    return "-".join((*rel.parts[:-1], world_name(path, None)))
+
+
 def world_name(path, plan_or_world) -> str:
     """A plan's own name, else the file's stem (an ipa ground truth: its map's)."""
     name = getattr(plan_or_world, "name", "") if isinstance(plan_or_world, Floorplan) else ""
@@ -81,9 +90,9 @@ def _map_images(path: Path) -> set[Path]:
 
 
 def world_files(folder) -> list[Path]:
-    """The plan and map files of ``folder``, sorted: map YAMLs, ipa ground truths, and the plan files that
-    are not images of a YAML or the map of an ipa ground truth."""
-    files = sorted(p for p in Path(folder).iterdir() if p.is_file())
+    """The plan and map files of ``folder`` and its subfolders, sorted: map YAMLs, ipa ground truths, and
+    the plan files that are not images of a YAML or the map of an ipa ground truth."""
+    files = sorted(p for p in Path(folder).rglob("*") if p.is_file())
     taken: set[Path] = set()
     for p in files:
         if p.suffix.lower() in MAP_SUFFIXES:
@@ -104,7 +113,7 @@ def load_worlds(folder: str | Path, n: int | None = None) -> list[tuple[str, Ras
     for f in world_files(folder)[: n or None]:
         try:
             plan = read_world(f)
-            out.append((world_name(f, None), as_world(plan)))  # named by file, as load_plans names them
+            out.append((file_world_name(folder, f), as_world(plan)))  # named as load_plans names them
         except BoxMapError as e:
             print(f"skipping {f}: {e}", file=sys.stderr)
     if not out:
@@ -121,5 +130,5 @@ def largest_free_component(occupancy: np.ndarray) -> np.ndarray:
     return labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
 
 
-__all__ = ["MAP_SUFFIXES", "as_world", "is_map", "largest_free_component", "load_worlds", "reachable_free",
-           "read_world", "world_files", "world_name"]
+__all__ = ["MAP_SUFFIXES", "as_world", "file_world_name", "is_map", "largest_free_component", "load_worlds",
+           "reachable_free", "read_world", "world_files", "world_name"]
