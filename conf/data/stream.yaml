@@ -6,6 +6,7 @@ gamma_px: ${model.gamma_px}
 n_rooms: [3, 6]
 shards: null          # a folder of pre-built shards (data_pipeline.build) instead of streaming
 plans: null           # a folder of plan files instead of generated plans
+mix_plans: null       # a folder whose train part is interleaved with the generated training plans
 seed: ${seed}
 explore:
   max_updates: 30

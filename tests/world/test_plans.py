@@ -8,7 +8,15 @@ import pytest
 from boxmap.errors import BoxMapError
 from boxmap.world.formats import write_plan
 from boxmap.world.generate import generate
-from boxmap.world.plans import FOLDER_SPLITS, PlanSource, folder_split, load_plans, plan_files
+from boxmap.world.plans import (
+    FOLDER_SPLITS,
+    SPLITS,
+    MixedSource,
+    PlanSource,
+    folder_split,
+    load_plans,
+    plan_files,
+)
 
 
 @pytest.fixture
@@ -51,3 +59,13 @@ def test_an_empty_part_and_a_bad_split_are_named(tmp_path):
         load_plans(str(tmp_path), None, plans_split=other)
     with pytest.raises(BoxMapError, match="must be all or one of"):
         plan_files(tmp_path, "validation")
+
+
+def test_a_mix_takes_its_sources_in_turn(nested):
+    gen = PlanSource(n_plans=5, seed_start=SPLITS["train"][0], n_rooms=3)
+    real = PlanSource(folder=str(nested), split="train")
+    mix = MixedSource(gen, real)
+    assert len(mix) == 2 * max(len(gen), len(real))
+    assert [mix.name(k) for k in range(4)] == [gen.name(0), real.name(0), gen.name(1), real.name(1)]
+    assert mix.name(2 * len(gen)) == gen.name(0)  # the shorter source goes around again
+    assert mix.get(1) == real.get(0)

@@ -22,7 +22,7 @@ from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.shards import ShardDataset
 from boxmap.data.stream import ExplorationCrops, collate
 from boxmap.geometry.conventions import GAMMA_PX
-from boxmap.world.plans import SPLITS, PlanSource
+from boxmap.world.plans import SPLITS, MixedSource, PlanSource
 
 
 class BoxMapDataModule(pl.LightningDataModule):
@@ -33,6 +33,9 @@ class BoxMapDataModule(pl.LightningDataModule):
     shards: a folder of pre-built shards (``data_pipeline.build``); not streamed then.
     plans: a folder of plan files to explore instead of generated plans; each split reads its own part
         of it (:func:`boxmap.world.plans.folder_split`).
+    mix_plans: a folder whose train part is interleaved with the generated training plans, one of its
+        plans after each generated one (:class:`~boxmap.world.plans.MixedSource`); validation and test
+        stay generated (a folder's val part is measured by ``evaluate eval.plans_split=val``).
     seed: base of every random draw of the streams.
     explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides for the data episodes.
     labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing the label boxes (``min_observed``...).
@@ -49,6 +52,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         n_rooms=(3, 6),
         shards: str | None = None,
         plans: str | None = None,
+        mix_plans: str | None = None,
         seed: int = 0,
         explore: dict | None = None,
         labels: dict | None = None,
@@ -64,6 +68,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.n_rooms = n_rooms if isinstance(n_rooms, int) else tuple(int(v) for v in n_rooms)
         self.shards = shards
         self.plans = plans
+        self.mix_plans = mix_plans
         self.seed = int(seed)
         self.explore = dict(explore or {})
         self.labels = dict(labels or {})
@@ -91,6 +96,8 @@ class BoxMapDataModule(pl.LightningDataModule):
             source = PlanSource(n_plans=n_plans, folder=self.plans, split=split)
         else:
             source = PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=self.n_rooms)
+            if self.mix_plans and split == "train":
+                source = MixedSource(source, PlanSource(folder=self.mix_plans, split="train"))
         cls, extra = ExplorationCrops, {}
         if self.selfpred:
 

@@ -112,7 +112,7 @@ class ExplorationCrops(IterableDataset):
         labels: dict | None = None,
     ):
         super().__init__()
-        self.source = source if isinstance(source, PlanSource) else PlanSource(**source)
+        self.source = PlanSource(**source) if isinstance(source, dict) else source
         self.starts_per_plan = int(starts_per_plan)
         self.gamma_px = float(gamma_px)
         self.length = length

@@ -101,6 +101,32 @@ class PlanSource:
         return generate(seed, rooms_of_seed(seed, self.n_rooms))
 
 
+class MixedSource:
+    """Plans of several sources taken in turn: index ``k`` is plan ``(k // n) % len`` of source ``k % n``
+    (a short source goes around again), for ``n`` times the longest source's plans."""
+
+    def __init__(self, *sources: PlanSource):
+        if not sources:
+            raise ValueError("a mix needs at least one source")
+        self.sources = sources
+        self.n_plans = len(sources) * max(len(s) for s in sources)
+
+    def __len__(self) -> int:
+        return self.n_plans
+
+    def _at(self, k: int) -> tuple[PlanSource, int]:
+        src = self.sources[k % len(self.sources)]
+        return src, (k // len(self.sources)) % len(src)
+
+    def name(self, k: int) -> str:
+        src, j = self._at(k)
+        return src.name(j)
+
+    def get(self, k: int):
+        src, j = self._at(k)
+        return src.get(j)
+
+
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
                split: str = "test", plans_split: str = "all") -> list[tuple[str, object]]:
     """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings
