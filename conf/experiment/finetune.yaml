@@ -15,6 +15,7 @@ data:
   selfpred:
     weights_path: ${paths.run_dir}/rollout_weights.pt
     fallback_weights: ${model.pretrained}
+    rollout: frontier          # frontier | greedy (paper mode, the model drives) | alternate
 callbacks:
   rollout_weights:
     _target_: boxmap.data.selfpred.RolloutWeights

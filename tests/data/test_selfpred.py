@@ -76,3 +76,20 @@ def test_missing_pretrained_is_clear():
 
     with pytest.raises(BoxMapError, match="not found"):
         RolloutModel(None, "/nonexistent/weights.pt").refresh()
+
+
+def test_greedy_rollout_feeds_the_strategy_graph_back(tmp_path):
+    """With rollout=greedy the shipped model drives a paper-mode Greedy episode, on its own graph."""
+    kw = dict(explore={"max_updates": 4}, length=4, weights_path=str(tmp_path / "r.pt"),
+              fallback_weights="shipped")
+    poses = {}
+    for rollout in ("greedy", "frontier"):
+        ds = SelfPredictionCrops(PlanSource(n_plans=1, seed_start=3, n_rooms=4), rollout=rollout, **kw)
+        samples = list(ds)
+        assert len(samples) >= 2 and (samples[0]["input"][0] == 0).all()
+        assert (samples[1]["input"][0] != 0).any()  # the graph of the first measurement
+        poses[rollout] = [tuple(s["pose"].tolist()) for s in samples]
+    assert ds.greedy_settings()["mode"] == "paper"
+    assert poses["greedy"][0] == poses["frontier"][0] and poses["greedy"] != poses["frontier"]  # same start
+    with pytest.raises(ValueError, match="rollout must be one of"):
+        SelfPredictionCrops(PlanSource(n_plans=1, seed_start=3, n_rooms=4), rollout="spiral", **kw)

@@ -8,6 +8,11 @@ carries that input with the ground truth of the crop, so the model learns to cor
 carried over from the previous step. The graph renders as an occupancy map (free in boxes and open doors,
 occupied on the ring around them, unknown elsewhere), the codes of pre-training's channel 0.
 
+Rollouts (``rollout``): along frontier episodes (``frontier``, the default: every part of a plan gets
+measured), along the paper-mode Greedy episodes the model itself drives (``greedy``: the graph is the
+strategy's own, so the inputs are exactly those of ``eval.mode=paper``, including where the robot stops too
+early), or the two in turn by episode (``alternate``).
+
 Refresh: rollouts must come from the model being trained, not the one it started from, or it would learn
 to fix errors it no longer makes. The training process writes its current weights to ``weights_path``
 every ``refresh_every`` steps (:class:`RolloutWeights` callback); each data worker checks the file's
@@ -27,6 +32,8 @@ import torch
 from boxmap.data.crops import CropMaker
 from boxmap.data.stream import ExplorationCrops, data_explorer
 from boxmap.explore.episode import ExploreConfig, run_episode
+from boxmap.explore.settings import conf_settings
+from boxmap.explore.strategies import make_strategy
 from boxmap.mapping.inputs import input_channel
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.mapping.step import graph_step
@@ -67,25 +74,33 @@ def selfpred_samples(
     explore: dict | None = None,
     labels: dict | None = None,
     refine: bool = True,
+    greedy: dict | None = None,
 ):
-    """Samples of one frontier episode where channel 0 is the rendering of the model's previous graph."""
+    """Samples of one episode where channel 0 is the rendering of the model's previous graph: a frontier
+    episode with the graph updated alongside, or with ``greedy`` (the keywords of a paper-mode
+    :class:`~boxmap.explore.strategies.GreedyStrategy`) the episode the model drives, on its own graph."""
     world = rasterize(plan)
     maker = CropMaker(world, gamma_px=gamma_px, **(labels or {}))
     predictor = ModelPredictor(model.refresh())
-    topo = TopoGraph(tuple(world.occupancy.shape))
+    if greedy is not None:
+        strategy = make_strategy("greedy", predictor=predictor, **greedy)
+    else:
+        strategy, topo = data_explorer(), TopoGraph(tuple(world.occupancy.shape))
     samples: list[dict] = []
 
     def grab(prev, local, pose):
-        s = maker.sample(prev, local, pose, plan_id, ch0=input_channel(topo.render(), pose))
+        graph = strategy.topo if greedy is not None else topo  # the greedy strategy updates its own next
+        s = maker.sample(prev, local, pose, plan_id, ch0=input_channel(graph.render(), pose))
         # refined and checked on what has been measured, this scan included (as when exploring)
         measured = np.where(local != UNKNOWN, local, prev)
         s["measured"] = crop_centered(measured, pose, CROP_SIZE)  # channel 0 is not: refined metrics
-        graph_step(topo, predictor, s["input"], pose, measured, refine)
+        if greedy is None:
+            graph_step(topo, predictor, s["input"], pose, measured, refine)
         samples.append(s)
 
     run_episode(
         world,
-        data_explorer(),
+        strategy,
         seed=int(rng.integers(2**31)),
         config=ExploreConfig(**(explore or {})),
         keep_snapshots=False,
@@ -102,7 +117,11 @@ class SelfPredictionCrops(ExplorationCrops):
         fallback_weights: used until ``weights_path`` exists (the pretrained model).
         threshold: existence threshold of the rollout predictions.
         refine: refine the rollout predictions on the measured map (as exploration does).
+        rollout: ``frontier``, ``greedy`` (paper mode, the strategy's ``conf/`` settings) or ``alternate``
+            (greedy on odd plan indices).
     """
+    ROLLOUTS = ("frontier", "greedy", "alternate")
+
     def __init__(
         self,
         *args,
@@ -110,15 +129,29 @@ class SelfPredictionCrops(ExplorationCrops):
         fallback_weights: str | None = None,
         threshold: float = 0.5,
         refine: bool = True,
+        rollout: str = "frontier",
         **kw,
     ):
         super().__init__(*args, **kw)
+        if rollout not in self.ROLLOUTS:
+            known = ", ".join(self.ROLLOUTS)
+            raise ValueError(f"data.selfpred.rollout must be one of {known}, got {rollout!r}")
         self.model = RolloutModel(weights_path, fallback_weights, threshold)
         self.refine = bool(refine)
+        self.rollout = rollout
+        self._greedy: dict | None = None
+
+    def greedy_settings(self) -> dict:
+        """The paper-mode Greedy keywords from ``conf/`` (composed once per process)."""
+        if self._greedy is None:
+            self._greedy = conf_settings("greedy", None, "paper")
+        return self._greedy
 
     def episode(self, plan, k: int, rng) -> list[dict]:
+        greedy = self.rollout == "greedy" or (self.rollout == "alternate" and k % 2 == 1)
         return selfpred_samples(
-            plan, k, rng, self.gamma_px, self.model, self.explore, self.labels, refine=self.refine
+            plan, k, rng, self.gamma_px, self.model, self.explore, self.labels, refine=self.refine,
+            greedy=self.greedy_settings() if greedy else None,
         )
 
 
