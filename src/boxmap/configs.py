@@ -10,10 +10,15 @@ CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 
 
 def compose(config_name: str = "config", overrides: list[str] | None = None):
-    """The composed config ``config_name`` with ``overrides`` (Hydra's compose API, no working-dir change)."""
+    """The composed config ``config_name`` with ``overrides`` (Hydra's compose API, no working-dir change);
+    inside a ``@hydra.main`` app (``train``, ``evaluate``, whose search path is :data:`CONF_DIR`) Hydra is
+    already initialised and composes from there."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir  # deferred: Hydra is only needed by config users
+    from hydra.core.global_hydra import GlobalHydra
 
+    if GlobalHydra.instance().is_initialized():
+        return hydra_compose(config_name, overrides=list(overrides or []))
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         return hydra_compose(config_name, overrides=list(overrides or []))
 
