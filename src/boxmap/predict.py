@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="channel 0 of the crops: the accumulated measurements (pre-training) or the model's own "
         "graph rolled out along the episode (what it meets when exploring; fine-tuning's inputs)",
     )
+    c.add_argument("--plans-dir", help="a folder of plan files (e.g. real plans): the crops come from its "
+                   "--split part (a stable hash of each file's path) instead of generated plans")
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     k = sub.add_parser(
@@ -75,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _score(args) -> None:
     torch.set_num_threads(1)
     res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress,
-                inputs=args.inputs)
+                inputs=args.inputs, folder=args.plans_dir)
     text = json.dumps(res, indent=1)
     if args.out:
         Path(args.out).write_text(text + "\n")

@@ -1,4 +1,5 @@
 """Weights export and loading: a checkpoint's net rebuilds and predicts what the module predicts."""
+import json
 
 import numpy as np
 import pytest
@@ -100,3 +101,18 @@ def test_score_reports_the_input_kind(capsys):
 
     assert main(["score", "--plans", "1", "--crops", "3", "--no-progress", "--inputs", "exploration"]) == 0
     assert '"inputs": "exploration"' in capsys.readouterr().out
+
+
+def test_score_on_the_val_part_of_a_plan_folder(tmp_path, capsys):
+    from boxmap.predict import main
+    from boxmap.world.formats import write_plan
+    from boxmap.world.generate import generate
+    from boxmap.world.plans import plan_files
+
+    for k in range(30):
+        write_plan(generate(50 + k, 3), tmp_path / f"p{k:02d}.json")
+    assert plan_files(tmp_path, "val")  # 30 files: some fall in the val part
+    out = tmp_path / "s.json"
+    args = ["score", "--plans-dir", str(tmp_path), "--plans", "1", "--crops", "2", "--no-progress"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["crops"] == 2

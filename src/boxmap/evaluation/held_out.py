@@ -20,10 +20,11 @@ meets when it explores and that fine-tuning trains on: :mod:`boxmap.data.selfpre
 
 def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, seed: int | None = None,
                    n_rooms=None, labels: dict | None = None, inputs: str = "pretrain",
-                   weights=None) -> ExplorationCrops:
-    """Frontier-episode crops of the split's first ``n_plans`` generated plans, with the room counts, the
-    episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given; with
-    ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode."""
+                   weights=None, folder: str | None = None) -> ExplorationCrops:
+    """Frontier-episode crops of the split's first ``n_plans`` generated plans (or, with ``folder``, of the
+    first ``n_plans`` files of its ``split`` part: :func:`boxmap.world.plans.plan_files`), with the room
+    counts, the episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given;
+    with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode."""
     if inputs not in INPUTS:
         raise ValueError(f"inputs must be one of {INPUTS}, not {inputs!r}")
     data = OmegaConf.to_container(compose("config").data, resolve=True)
@@ -33,8 +34,12 @@ def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, see
     kind, extra = ExplorationCrops, {}
     if inputs == "exploration":
         kind, extra = SelfPredictionCrops, {"fallback_weights": None if weights is None else str(weights)}
+    if folder:
+        source = PlanSource(n_plans=n_plans, folder=str(folder), split=split)
+    else:
+        source = PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms)
     return kind(
-        PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms),
+        source,
         length=n_crops,
         seed=seed,
         explore=data["explore"],

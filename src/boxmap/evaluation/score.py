@@ -26,6 +26,7 @@ def score(
     threshold: float = 0.5,
     progress: bool = True,
     inputs: str = "pretrain",
+    folder: str | None = None,
 ) -> dict:
     """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
     :func:`boxmap.mapping.refine.refine_prediction` on the measured map.
@@ -35,9 +36,11 @@ def score(
     episodes' ``explore`` settings and the ``labels`` (None: the config's) of ``conf/data/stream.yaml``),
     so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run. With
     ``inputs="exploration"`` channel 0 of every crop is the model's own graph rolled out along the episode
-    (:data:`boxmap.evaluation.held_out.INPUTS`).
+    (:data:`boxmap.evaluation.held_out.INPUTS`). With ``folder`` the crops come from the plan files of its
+    ``split`` part instead (real plans: :func:`boxmap.world.plans.folder_split`).
     """
-    ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path)
+    ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path,
+                        folder=folder)
     predictor = Predictor.load(path, threshold=threshold)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0
