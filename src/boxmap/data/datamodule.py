@@ -10,6 +10,8 @@ workers) starts fresh episodes instead.
 
 from __future__ import annotations
 
+import atexit
+import multiprocessing
 import signal
 import sys
 import warnings
@@ -203,3 +205,16 @@ def _leave_signals_to_trainer(_worker_id: int) -> None:
     finishes its batch, saves a checkpoint and stops them (:mod:`boxmap.training.interrupts`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def _kill_workers_left() -> None:
+    """At exit, kill the daemon processes still running: DataLoader workers whose iterator was never shut
+    down. multiprocessing's own exit hook would send them SIGTERM, which they ignore, then wait for ever."""
+    workers = [p for p in multiprocessing.active_children() if p.daemon]
+    if workers:
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)  # torch's handler would report the kill as a failure
+    for p in workers:
+        p.kill()
+
+
+atexit.register(_kill_workers_left)  # runs before multiprocessing's hook, registered when it was imported
