@@ -34,7 +34,8 @@ from tqdm import tqdm
 
 import boxmap
 from boxmap import cli
-from boxmap.data.shards import MANIFEST, SHARD_GLOB, ShardWriter
+from boxmap.data.shard_manifest import MANIFEST
+from boxmap.data.shards import SHARD_GLOB, ShardWriter
 from boxmap.data.stream import episode_samples
 from boxmap.errors import BoxMapError
 from boxmap.explore.episode import ExploreConfig

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from boxmap import cli
-from boxmap.data.shards import MANIFEST, decode_shard, load_arrays, read_manifest, verify_checksums
+from boxmap.data.shard_manifest import MANIFEST, read_manifest, verify_checksums
+from boxmap.data.shards import decode_shard, load_arrays
 from boxmap.errors import FormatError
 
 

@@ -9,7 +9,8 @@ import torch
 from torch.utils.data import DataLoader
 
 from boxmap.data.datamodule import BoxMapDataModule
-from boxmap.data.shards import MANIFEST, ShardDataset
+from boxmap.data.shard_manifest import MANIFEST
+from boxmap.data.shards import ShardDataset
 from boxmap.data.stream import ExplorationCrops, collate
 from boxmap.errors import FormatError
 from boxmap.world.plans import SPLITS, PlanSource
@@ -148,3 +149,18 @@ def test_bench_data_smoke():
     for k in ("stream_samples_per_s_per_worker", "shard_samples_per_s", "train_samples_per_s_small",
               "stream_over_train"):
         assert res[k] > 0
+
+
+@pytest.mark.parametrize("dtype", [np.complex64, object, "U3"])
+def test_arrays_that_are_not_numbers_are_named_not_cast(folders, dtype):
+    import warnings
+
+    from boxmap.data.shards import decode_shard, load_arrays
+
+    shard = sorted(folders[0].glob("shard-*.npz"))[0]
+    arrays = dict(load_arrays(shard))
+    arrays["pose"] = arrays["pose"].astype(dtype)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning on the way
+        with pytest.raises(FormatError, match=r"\['pose'\] are not numbers"):
+            decode_shard(arrays, 4.0, shard)

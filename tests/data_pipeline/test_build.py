@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from boxmap import cli
-from boxmap.data.shards import MANIFEST, ShardDataset, sha256_of
+from boxmap.data.shard_manifest import MANIFEST, sha256_of
+from boxmap.data.shards import ShardDataset
 from boxmap.world.plans import SPLITS
 from data_pipeline import build, stats
 

@@ -13,7 +13,8 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from boxmap.data.shards import decode_shard, load_arrays, parse_manifest
+from boxmap.data.shard_manifest import parse_manifest
+from boxmap.data.shards import decode_shard, load_arrays
 from boxmap.errors import BoxMapError
 from boxmap.model.weights import load_net
 from boxmap.world.formats import houseexpo, houseganpp, ipa_map, loads_plan, native, r2v, read_map, rplan_png
