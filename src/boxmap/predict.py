@@ -29,6 +29,8 @@ def _held_out_args(p: argparse.ArgumentParser, plans: bool = True, crops: int = 
     if plans:
         p.add_argument("--plans", type=int, default=16, help="generated plans of the split")
     p.add_argument("--crops", type=int, default=crops, help=crops_help)
+    p.add_argument("--plans-dir", help="a folder of plan files (e.g. real plans): the crops come from its "
+                   "--split part (a stable hash of each file's path) instead of generated plans")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,8 +53,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="channel 0 of the crops: the accumulated measurements (pre-training) or the model's own "
         "graph rolled out along the episode (what it meets when exploring; fine-tuning's inputs)",
     )
-    c.add_argument("--plans-dir", help="a folder of plan files (e.g. real plans): the crops come from its "
-                   "--split part (a stable hash of each file's path) instead of generated plans")
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     k = sub.add_parser(
@@ -86,8 +86,8 @@ def _score(args) -> None:
 
 def _calibration(args) -> None:
     torch.set_num_threads(1)
-    res = [calibration(args.path, args.split, args.plans, args.crops, kind, progress=not args.no_progress)
-           for kind in args.inputs]
+    res = [calibration(args.path, args.split, args.plans, args.crops, kind, progress=not args.no_progress,
+                       folder=args.plans_dir) for kind in args.inputs]
     out = reliability_figure(res, args.out)
     Path(args.out).with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
     for r in res:
@@ -98,8 +98,10 @@ def _calibration(args) -> None:
 
 def _show(args) -> None:
     torch.set_num_threads(1)
-    rows, gamma = crop_predictions(args.path, args.split, args.crops, inputs=args.inputs)
-    title = (f"{weights_path_of(args.path).name} on {args.split} crops (frontier-episode measurements; "
+    rows, gamma = crop_predictions(args.path, args.split, args.crops, inputs=args.inputs,
+                                   folder=args.plans_dir)
+    where = f"{Path(args.plans_dir).name} {args.split} part" if args.plans_dir else args.split
+    title = (f"{weights_path_of(args.path).name} on {where} crops (frontier-episode measurements; "
              f"{args.inputs} inputs)")
     print(f"wrote {prediction_figure(rows, gamma, args.out, title, args.inputs)}")
 

@@ -116,3 +116,6 @@ def test_score_on_the_val_part_of_a_plan_folder(tmp_path, capsys):
     args = ["score", "--plans-dir", str(tmp_path), "--plans", "1", "--crops", "2", "--no-progress"]
     assert main([*args, "--out", str(out)]) == 0
     assert json.loads(out.read_text())["crops"] == 2
+    png = tmp_path / "show.png"  # show and calibration take the same folder argument
+    assert main(["show", "--plans-dir", str(tmp_path), "--crops", "1", "--out", str(png)]) == 0
+    assert png.stat().st_size > 10_000
