@@ -82,3 +82,16 @@ def test_collate():
     batch = collate(list(small_stream(length=3)))
     assert batch["input"].shape == (3, 2, 128, 128) and batch["input"].dtype == torch.float32
     assert len(batch["targets"]) == 3 and batch["targets"][0]["room_boxes"].shape[1] == 4
+
+
+def test_an_unreadable_plan_file_is_skipped_with_a_warning(tmp_path):
+    from boxmap.world.formats import write_plan
+    from boxmap.world.generate import generate
+
+    write_plan(generate(3, 3), tmp_path / "a.json")
+    (tmp_path / "b.json").write_text("{not json")
+    write_plan(generate(4, 3), tmp_path / "c.json")
+    ds = ExplorationCrops(PlanSource(folder=str(tmp_path)), explore={"max_updates": 2}, epochs=1)
+    with pytest.warns(UserWarning, match=r"skipping plan 1: .*b\.json"):
+        samples = list(ds)
+    assert {int(s["plan_id"]) for s in samples} == {0, 2}

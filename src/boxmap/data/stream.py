@@ -19,6 +19,7 @@ interruption delivers the first batch after it.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator
 
 import numpy as np
@@ -27,6 +28,7 @@ from torch.utils.data import IterableDataset, get_worker_info
 
 from boxmap.data.augment import random_dihedral
 from boxmap.data.crops import CropMaker
+from boxmap.errors import BoxMapError
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.strategies.frontier import FrontierStrategy
 from boxmap.geometry.conventions import GAMMA_PX
@@ -124,10 +126,21 @@ class ExplorationCrops(IterableDataset):
         self.epoch = 0
         self.positions: dict[int, tuple[int, int, int, int]] = {}
         self.rotate = 0
+        self._unreadable: set[int] = set()
 
     def episode(self, plan, k: int, rng: np.random.Generator) -> list[dict]:
         """The samples of one episode on plan ``k`` (subclasses change how they are made)."""
         return episode_samples(plan, k, rng, self.gamma_px, self.explore, self.labels)
+
+    def _plan(self, k: int):
+        """Plan ``k`` of the source; an unreadable plan file is skipped with a warning naming it (once)."""
+        try:
+            return self.source.get(k)
+        except BoxMapError as e:
+            if k not in self._unreadable:
+                self._unreadable.add(k)
+                warnings.warn(f"skipping plan {k}: {e}", UserWarning, stacklevel=2)
+            return None
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
@@ -150,7 +163,9 @@ class ExplorationCrops(IterableDataset):
             for k in range(me, len(self.source), n_shards):
                 if (epoch, k) < last[:2]:
                     continue
-                plan = self.source.get(k)
+                plan = self._plan(k)
+                if plan is None:
+                    continue
                 for s in range(self.starts_per_plan):
                     if (epoch, k, s) < last[:3]:
                         continue
