@@ -1,6 +1,6 @@
 """``python -m boxmap.segment``: the rooms and doors of a whole occupancy map, and their score.
 
-``python -m boxmap.segment MAP [--resolution R] [--method network|distance|morphological] --out DIR``
+``python -m boxmap.segment MAP [--resolution R] [--method network|distance|morphological|voronoi] --out DIR``
 writes ``DIR/rooms.png`` (16-bit room labels at the input's size, 0 = no room), ``DIR/graph.json`` (rooms
 with boxes in metres, doors, adjacency) and ``DIR/overlay.png``; docs/segmentation.md says how.
 
@@ -40,7 +40,8 @@ def segment_parser():
     p.add_argument("map", help="map: ROS map_server YAML, or a grey PGM/PNG (then --resolution)")
     p.add_argument("--resolution", type=float, help="metres per pixel of a bare image (overrides a YAML's)")
     p.add_argument("--method", choices=METHODS, default="network",
-                   help="network: the shipped model tiled over the map; distance / morphological: baselines")
+                   help="network: the shipped model tiled over the map; distance / morphological / voronoi: "
+                   "baselines")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--weights", help="model weights or checkpoint; none given: the shipped model")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",

@@ -72,7 +72,7 @@ def test_network_finds_the_rooms_of_a_generated_plan(seed, one_thread):
 
 def test_baselines_label_free_space_only():
     m = _plan_map(1_000_001)
-    for method in ("distance", "morphological"):
+    for method in ("distance", "morphological", "voronoi"):
         seg = segment(m.grid, m.resolution, method, load_settings(), progress=False)
         assert (seg.labels[m.grid != FREE] == 0).all() and (seg.labels[m.grid == FREE] > 0).all()
         assert segmentation_score(m.rooms, seg.labels, m.resolution)["recall"] >= 0.8
@@ -160,3 +160,16 @@ def test_overlay_and_panels_figures_are_written(tmp_path):
     for p in (one, two):
         img = cv2.imread(str(p))
         assert img is not None and img.std() > 10  # drawn, not blank
+
+
+def test_voronoi_cuts_at_a_doorway_not_along_an_even_corridor():
+    from boxmap.segmentation.baselines import voronoi_labels
+
+    free = np.zeros((120, 220), bool)  # two 4 x 4.5 m rooms (0.05 m/px) joined by a 0.9 m doorway
+    free[10:110, 10:100] = free[10:110, 120:210] = True
+    free[50:68, 100:120] = True
+    two = voronoi_labels(free, RES)
+    assert len(np.unique(two[free])) == 2 and two[60, 50] != two[60, 170] and (two[~free] == 0).all()
+    corridor = np.zeros((40, 400), bool)  # a 1.2 m x 19 m corridor of even width stays one room
+    corridor[10:34, 5:395] = True
+    assert len(np.unique(voronoi_labels(corridor, RES)[corridor])) == 1

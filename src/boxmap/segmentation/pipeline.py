@@ -1,9 +1,9 @@
 """One segmentation of a whole map by a named method: its settings (``conf/segment.yaml``) and the run.
 
 Methods (:data:`METHODS`): ``network`` (the shipped network tiled over the map, :mod:`.network`, its
-graph turned into labels, :mod:`.labels`), ``distance`` and ``morphological`` (:mod:`.baselines`). Every
-method returns labels at the input's size; the doors are the measured openings of the network's grid,
-and for ``network`` also the open doors of its graph.
+graph turned into labels, :mod:`.labels`), ``distance``, ``morphological`` and ``voronoi``
+(:mod:`.baselines`). Every method returns labels at the input's size; the doors are the measured
+openings of the network's grid, and for ``network`` also the open doors of its graph.
 """
 
 from __future__ import annotations
@@ -18,12 +18,12 @@ from boxmap.configs import compose
 from boxmap.errors import BoxMapError
 from boxmap.mapping.openings import door_openings
 from boxmap.mapping.topo import TopoGraph
-from boxmap.segmentation.baselines import distance_labels, morphological_labels
+from boxmap.segmentation.baselines import distance_labels, morphological_labels, voronoi_labels
 from boxmap.segmentation.labels import graph_labels
 from boxmap.segmentation.network import network_graph, network_grid
 from boxmap.world.grid import DEFAULT_RESOLUTION, FREE, OCCUPIED
 
-METHODS = ("network", "distance", "morphological")
+METHODS = ("network", "distance", "morphological", "voronoi")
 
 
 @dataclass(frozen=True)
@@ -103,8 +103,10 @@ def segment(grid: np.ndarray, resolution: float, method: str = "network",
         doors.append(np.array([d.box for d in topo.doors.values() if d.open]).reshape(-1, 4) * scale)
     elif method == "distance":
         labels = distance_labels(free, resolution, s.erode_m)
-    else:
+    elif method == "morphological":
         labels = morphological_labels(free, resolution)
+    else:
+        labels = voronoi_labels(free, resolution)
     return Segmentation(labels, _unique_doors(np.concatenate(doors)), net, topo)
 
 
