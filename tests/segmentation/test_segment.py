@@ -81,7 +81,7 @@ def test_baselines_label_free_space_only():
 def test_unknown_method_and_empty_map_are_errors():
     m = _plan_map(1_000_001)
     with pytest.raises(BoxMapError, match="method"):
-        segment(m.grid, m.resolution, "voronoi")
+        segment(m.grid, m.resolution, "graph-cut")
     with pytest.raises(BoxMapError, match="free space"):
         segment(np.full((50, 50), OCCUPIED, np.uint8), RES, "distance")
 
