@@ -9,13 +9,12 @@ so a file keeps its split when files are added or removed.
 
 from __future__ import annotations
 
-import sys
 import zlib
 from pathlib import Path
 
 from boxmap.errors import BoxMapError
 from boxmap.world.generate import generate
-from boxmap.world.worlds import file_world_name, read_world, world_files
+from boxmap.world.worlds import file_world_name, read_world, read_world_files, world_files
 
 SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
 """Disjoint generator-seed ranges of the splits."""
@@ -140,12 +139,7 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
         files = plan_files(folder, plans_split)
         if n_plans:
             files = files[: int(n_plans)]
-        out = []
-        for f in files:
-            try:
-                out.append((file_world_name(folder, f), read_world(f)))
-            except BoxMapError as e:
-                print(f"skipping {f}: {e}", file=sys.stderr)
+        out = read_world_files(folder, files)
         if not out:
             part = "" if plans_split == "all" else f" in its {plans_split} part"
             raise BoxMapError(f"{folder}: no readable plan files{part}")

@@ -103,19 +103,26 @@ def world_files(folder) -> list[Path]:
             and (p.suffix.lower() in WORLD_SUFFIXES or is_ipa_gt(p))]
 
 
+def read_world_files(folder: str | Path, files) -> list[tuple[str, Floorplan | Raster]]:
+    """``[(name, plan or map)]`` of the readable ``files`` of ``folder`` (:func:`read_world`, named by
+    :func:`file_world_name`); an unreadable one is skipped with a line on stderr."""
+    out = []
+    for f in files:
+        try:
+            out.append((file_world_name(folder, f), read_world(f)))
+        except BoxMapError as e:
+            print(f"skipping {f}: {e}", file=sys.stderr)
+    return out
+
+
 def load_worlds(folder: str | Path, n: int | None = None) -> list[tuple[str, Raster]]:
-    """``[(name, Raster)]`` of the first ``n`` (all when None) readable files of :func:`world_files`; an
-    unreadable one is skipped with a line on stderr, and a folder with none is a :class:`BoxMapError`."""
+    """``[(name, Raster)]`` of the first ``n`` (all when None) readable files of :func:`world_files`
+    (:func:`read_world_files`); a folder with none is a :class:`BoxMapError`."""
     folder = Path(folder)
     if not folder.is_dir():
         raise BoxMapError(f"{folder}: not a folder")
-    out = []
-    for f in world_files(folder)[: n or None]:
-        try:
-            plan = read_world(f)
-            out.append((file_world_name(folder, f), as_world(plan)))  # named as load_plans names them
-        except BoxMapError as e:
-            print(f"skipping {f}: {e}", file=sys.stderr)
+    files = world_files(folder)[: n or None]
+    out = [(name, as_world(plan)) for name, plan in read_world_files(folder, files)]
     if not out:
         raise BoxMapError(f"{folder}: no readable plan or map files")
     return out
@@ -131,4 +138,4 @@ def largest_free_component(occupancy: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["MAP_SUFFIXES", "as_world", "file_world_name", "is_map", "largest_free_component", "load_worlds",
-           "reachable_free", "read_world", "world_files", "world_name"]
+           "reachable_free", "read_world", "read_world_files", "world_files", "world_name"]
