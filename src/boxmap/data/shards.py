@@ -377,4 +377,3 @@ class ShardDataset(IterableDataset):
                     return
             if limit is None or produced == before:
                 return
-

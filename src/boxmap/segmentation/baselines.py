@@ -21,6 +21,7 @@ import numpy as np
 from scipy import ndimage
 from skimage.morphology import medial_axis
 
+from boxmap.pathing.astar import disk_kernel
 from boxmap.segmentation.labels import grow, relabel
 
 
@@ -62,13 +63,13 @@ def voronoi_labels(free: np.ndarray, resolution: float, spacing_m: float = 1.0, 
     free = np.asarray(free, dtype=bool)
     skel, dist_px = medial_axis(free, return_distance=True, rng=0)  # ties broken the same way every run
     skel = _pruned(skel, max(1, round(prune_m / resolution)))
-    nbrs = ndimage.convolve(skel.astype(np.uint8), np.ones((3, 3), np.uint8), mode="constant") - 1
     dist = dist_px * resolution
     r = max(1, round(spacing_m / resolution))
     on_graph = np.where(skel, dist, np.inf)
-    low = ndimage.minimum_filter(on_graph, footprint=_disk(r), mode="constant", cval=np.inf)
-    high = ndimage.maximum_filter(np.where(skel, dist, 0.0), footprint=_disk(2 * r), mode="constant")
-    crit = skel & (nbrs == 2) & (dist <= max_half_door_m) & (dist <= low + 1e-9) & (high >= dist + rise_m)
+    low = ndimage.minimum_filter(on_graph, footprint=disk_kernel(r), mode="constant", cval=np.inf)
+    high = ndimage.maximum_filter(np.where(skel, dist, 0.0), footprint=disk_kernel(2 * r), mode="constant")
+    crit = (skel & (_neighbours(skel) == 2) & (dist <= max_half_door_m) & (dist <= low + 1e-9)
+            & (high >= dist + rise_m))
     cut = free.copy()
     kept: list[np.ndarray] = []
     pts = np.argwhere(crit)
@@ -80,22 +81,21 @@ def voronoi_labels(free: np.ndarray, resolution: float, spacing_m: float = 1.0, 
     _, cc, stats, _ = cv2.connectedComponentsWithStats(cut.astype(np.uint8), connectivity=4)
     big = stats[:, cv2.CC_STAT_AREA] * resolution**2 >= min_room_m2
     big[0] = False
-    seeds = np.where(big[cc] & cut, cc, 0).astype(np.int32)
+    seeds = np.where(big[cc], cc, 0).astype(np.int32)  # cc is 0, never big, on the cuts and walls
     return relabel(grow(seeds, free))
 
 
-def _disk(r: int) -> np.ndarray:
-    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
-    return yy**2 + xx**2 <= r * r
+def _neighbours(skel: np.ndarray) -> np.ndarray:
+    """The number of 8-neighbours of each pixel that are on the skeleton (the pixel itself not counted
+    where it is one)."""
+    return ndimage.convolve(skel.astype(np.uint8), np.ones((3, 3), np.uint8), mode="constant") - skel
 
 
 def _pruned(skel: np.ndarray, steps: int) -> np.ndarray:
     """``skel`` with its end pixels removed ``steps`` times (spurs shorter than that vanish)."""
     skel = skel.copy()
-    kernel = np.ones((3, 3), np.uint8)
     for _ in range(steps):
-        nbrs = ndimage.convolve(skel.astype(np.uint8), kernel, mode="constant") - 1
-        ends = skel & (nbrs <= 1)
+        ends = skel & (_neighbours(skel) <= 1)
         if not ends.any():
             break
         skel &= ~ends
