@@ -6,6 +6,8 @@ model_checkpoint:
   save_last: true
   every_n_train_steps: 250
   save_top_k: -1
+  # one last.ckpt: a resumed run overwrites the interrupt's instead of writing last-v1.ckpt beside it
+  enable_version_counter: false
 learning_rate_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step

@@ -49,6 +49,11 @@ def test_a_signal_saves_last_ckpt_and_exits_with_its_code(tmp_path, train_cfg, s
     # resumed: the global step goes on from there, and so does the stream
     m = train(train_cfg(*over, f"trainer.max_steps={e.step + 2}", "ckpt_path=last"))
     assert m["global_step"] == e.step + 2
+    # the periodic checkpoints' last.ckpt replaces the interrupt's, never a last-v1.ckpt beside it
+    # (which a later ckpt_path=last would miss)
+    assert sorted(p.name for p in e.checkpoint.parent.glob("last*.ckpt")) == ["last.ckpt"]
+    last = torch.load(e.checkpoint, map_location="cpu", weights_only=True)
+    assert last["global_step"] == e.step + 2
     steps = effective_steps(log)
     ids = [tuple(x) for s in sorted(steps) for x in steps[s][0]]
     assert ids == sorted(set(ids))
