@@ -15,6 +15,9 @@ weights:
   match_door_l1: 5.0
   match_door_giou: 2.0
   match_door_ce: 1.0
+  door_map_heat: 1.0      # the dense door head's (model.net.door_map=true; 0 without one)
+  door_map_l1: 5.0
+  door_map_giou: 2.0
   match_aux: 1.0          # DETR auxiliary losses of the earlier decoder layers (room terms, weighted as above)
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true

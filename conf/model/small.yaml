@@ -4,6 +4,7 @@ name: small
 gamma_px: 4.0
 image_every_n_steps: 200
 pretrained: null     # weights to start from: a file, a checkpoint or "shipped"
+new_head_lr_factor: 3.0   # lr multiple of a head the pretrained weights lack (the door map)
 net:
   _target_: boxmap.model.BoxMapNet
   in_channels: 2
@@ -21,6 +22,9 @@ net:
   aux_outputs: true         # DETR auxiliary decoding losses on the earlier decoder layer(s) (loss match_aux)
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
   door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors
+  door_map: false           # true: also the dense direct door head (boxmap.model.door_map)
+  door_map_stride: 8        # ... reading the backbone at this stride
+  door_map_channels: 64
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true

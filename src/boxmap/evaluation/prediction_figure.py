@@ -12,7 +12,7 @@ from matplotlib.patches import Rectangle
 
 from boxmap.evaluation.held_out import held_out_crops
 from boxmap.explore.plots import pyplot
-from boxmap.geometry.boxes import upper_pairs
+from boxmap.model.postprocess import door_candidates
 from boxmap.model.weights import Predictor
 from boxmap.objectives.metrics import predicted_tsdf
 from boxmap.world.grid import DEFAULT_RESOLUTION
@@ -45,13 +45,14 @@ def crop_predictions(path=None, split: str = "val", n_crops: int = 4, n_plans: i
             out = predictor.net(torch.as_tensor(s["input"])[None])
         h, w = s["tsdf"].shape
         keep = (out["pred_logits"].sigmoid() >= threshold)[0].numpy()
-        dkeep = (upper_pairs(out["door_logits"]).sigmoid() >= threshold)[0].numpy()
+        dboxes, dlogits = door_candidates(out)
+        dkeep = (dlogits.sigmoid() >= threshold)[0].numpy()
         rows.append({
             "input": s["input"], "tsdf": s["tsdf"], "room_boxes": np.asarray(s["room_boxes"]),
             "plan_id": int(s["plan_id"]),
             "pred_tsdf": predicted_tsdf(out, h, w, predictor.gamma_px)[0].numpy(),
             "pred_rooms": out["pred_boxes"][0].numpy()[keep],
-            "pred_doors": upper_pairs(out["door_boxes"])[0].numpy()[dkeep],
+            "pred_doors": dboxes[0].numpy()[dkeep],
         })
     return rows, predictor.gamma_px
 

@@ -48,3 +48,11 @@ class Backbone(nn.Module):
 
     def forward(self, x: Tensor) -> Tensor:
         return self.stages(x)
+
+    def features(self, x: Tensor) -> list[Tensor]:
+        """Every stage's output, finest first (stage ``k`` at stride ``2 ** (k + 1)``)."""
+        out = []
+        for stage in self.stages:
+            x = stage(x)
+            out.append(x)
+        return out

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from torch import Tensor, nn
 
 from boxmap.model.backbone import Backbone
+from boxmap.model.door_map import DoorMapHead, door_map_stage
 from boxmap.model.heads import DoorHead, RoomHead
 from boxmap.model.transformer import PositionEmbeddingLearned, Transformer
 
@@ -35,6 +36,11 @@ class BoxMapNet(nn.Module):
         negative_slope: LeakyReLU slope of the backbone.
         aux_outputs: in training mode, also return the room heads' outputs of every earlier decoder
             layer (``aux_outputs``: DETR's auxiliary decoding losses; the heads are shared).
+        door_map: also a :class:`~boxmap.model.door_map.DoorMapHead`, which regresses door boxes
+            directly and densely; the doors used downstream are then its
+            (:func:`boxmap.model.postprocess.door_candidates`). False: the pairwise head only (the paper's).
+        door_map_stride: the backbone stride the door map reads (8: one stage finer than the rooms').
+        door_map_channels: width of its convolutions.
 
     ``forward(x [B, in_channels, H, W])`` returns a dict (boxes normalised ``(x0, y0, x1, y1)``):
 
@@ -46,6 +52,8 @@ class BoxMapNet(nn.Module):
     * ``door_boxes [B, M, M, 4]``: square door boxes on the pair's shared edge; symmetric.
     * ``adjacency bool [B, M, M]``: room-box adjacency (paper Fig. 3).
     * ``door_edge long [B, M, M]``: which edges face (code into :data:`boxmap.geometry.EDGE_PAIRS`).
+    * ``door_map_raw [B, h, w]``, ``door_map_logits [B, h*w]``, ``door_map_boxes [B, h*w, 4]`` (with
+      ``door_map``): the direct door head's centre logits before and after peak picking, and its boxes.
     * ``aux_outputs`` (training with ``aux_outputs=True`` and more than one decoder layer): a list, one
       dict ``{"pred_logits", "pred_boxes"}`` per earlier decoder layer.
     """
@@ -71,6 +79,9 @@ class BoxMapNet(nn.Module):
         door_max_offset: float = 0.0,
         negative_slope: float = 0.01,
         aux_outputs: bool = False,
+        door_map: bool = False,
+        door_map_stride: int = 8,
+        door_map_channels: int = 64,
     ):
         super().__init__()
         self.num_queries = int(num_queries)
@@ -98,9 +109,18 @@ class BoxMapNet(nn.Module):
             detach_frame=detach_door_frame,
             max_offset=door_max_offset,
         )
+        self.door_map_head, self._door_stage = None, -1
+        if door_map:
+            self._door_stage = door_map_stage(backbone_channels, door_map_stride)
+            lo, hi = (float(v) for v in door_size_range)
+            self.door_map_head = DoorMapHead(
+                int(backbone_channels[self._door_stage]), int(backbone_channels[-1]),
+                channels=int(door_map_channels), side_range=(lo / 2, hi), negative_slope=negative_slope,
+            )
 
     def forward(self, x: Tensor) -> dict[str, Tensor]:
-        f = self.input_proj(self.backbone(x))  # [B, d, h, w]
+        stages = self.backbone.features(x)
+        f = self.input_proj(stages[-1])  # [B, d, h, w]
         h, w = f.shape[-2:]
         src = f.flatten(2).transpose(1, 2)  # [B, h*w, d]
         aux = self.aux_outputs and self.training and len(self.transformer.decoder) > 1
@@ -110,6 +130,10 @@ class BoxMapNet(nn.Module):
         logits, boxes = self.room_head(hs)  # hs [B, M, d]
         out = {"pred_logits": logits, "pred_boxes": boxes}
         out.update(self.door_head(hs, boxes))
+        if self.door_map_head is not None:
+            out["door_map_raw"], out["door_map_logits"], out["door_map_boxes"] = self.door_map_head(
+                stages[self._door_stage], stages[-1]
+            )
         if aux:
             out["aux_outputs"] = [
                 dict(zip(("pred_logits", "pred_boxes"), self.room_head(e), strict=True)) for e in earlier

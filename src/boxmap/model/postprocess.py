@@ -5,6 +5,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import torch
+from torch import Tensor
+
+from boxmap.geometry.boxes import upper_pairs
+
+PAIR_TOL = 0.03
+"""Largest gap (normalised, L-infinity; ~4 px of 128) between a door-map box and a room box for the
+door to join that room (:func:`pair_doors_with_rooms`)."""
 
 
 @dataclass
@@ -30,8 +38,41 @@ class CropPrediction:
     room_exact: np.ndarray | None = None
 
 
+def door_candidates(out: dict) -> tuple[Tensor, Tensor]:
+    """The doors a BoxMapNet output proposes: ``(boxes [B, P, 4], logits [B, P])``. The door map's
+    peaks when the net has one (``door_map_*``, :mod:`boxmap.model.door_map`), else the pairs ``i < j``
+    of the pairwise head (masked logits). Every metric, picture and prediction reads doors through this."""
+    if "door_map_logits" in out:
+        return out["door_map_boxes"], out["door_map_logits"]
+    return upper_pairs(out["door_boxes"]), upper_pairs(out["door_logits"])
+
+
+def pair_doors_with_rooms(
+    door_boxes: np.ndarray, room_boxes: np.ndarray, tol: float = PAIR_TOL
+) -> np.ndarray:
+    """For each door box ``[D, 4]``, the two room boxes ``[K, 4]`` it joins: the two with the smallest
+    L-infinity gap to the door box, both within ``tol``; ``[-1, -1]`` where fewer than two are that close
+    (a door into space no predicted room covers). Returns ``int64 [D, 2]``, the two indices ascending."""
+    db = np.asarray(door_boxes, np.float64).reshape(-1, 4)
+    rb = np.asarray(room_boxes, np.float64).reshape(-1, 4)
+    out = np.full((len(db), 2), -1, np.int64)
+    if len(db) == 0 or len(rb) < 2:
+        return out
+    gx = np.maximum(0, np.maximum(rb[None, :, 0] - db[:, None, 2], db[:, None, 0] - rb[None, :, 2]))
+    gy = np.maximum(0, np.maximum(rb[None, :, 1] - db[:, None, 3], db[:, None, 1] - rb[None, :, 3]))
+    gap = np.maximum(gx, gy)
+    order = np.argsort(gap, axis=1, kind="stable")[:, :2]
+    ok = np.take_along_axis(gap, order, axis=1).max(axis=1) <= tol
+    out[ok] = np.sort(order[ok], axis=1)
+    return out
+
+
 def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPrediction]:
-    """BoxMapNet outputs (a batch) -> one :class:`CropPrediction` per sample."""
+    """BoxMapNet outputs (a batch) -> one :class:`CropPrediction` per sample. With the door map the
+    doors are its peaks above ``threshold``, each joined to the two kept rooms it touches
+    (:func:`pair_doors_with_rooms`; doors touching fewer are dropped)."""
+    if "door_map_logits" in out:
+        return _direct_predictions(out, threshold)
     q = out["pred_logits"].sigmoid().detach().cpu().numpy()
     boxes = out["pred_boxes"].detach().cpu().numpy()
     dq = out["door_logits"].sigmoid().detach().cpu().numpy()
@@ -52,6 +93,32 @@ def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPredic
                     [[index[int(i)], index[int(j)]] for i, j in zip(ii, jj, strict=True)], dtype=np.int64
                 ).reshape(-1, 2),
                 door_scores=dq[b, ii, jj].astype(np.float32),
+            )
+        )
+    return preds
+
+
+@torch.no_grad()
+def _direct_predictions(out: dict, threshold: float) -> list[CropPrediction]:
+    q = out["pred_logits"].sigmoid().cpu().numpy()
+    boxes = out["pred_boxes"].cpu().numpy()
+    dq = out["door_map_logits"].sigmoid().cpu().numpy()
+    dboxes = out["door_map_boxes"].cpu().numpy()
+    preds = []
+    for b in range(q.shape[0]):
+        keep = np.flatnonzero(q[b] >= threshold)
+        rooms = np.clip(boxes[b, keep], 0.0, 1.0).astype(np.float32)
+        dk = np.flatnonzero(dq[b] >= threshold)
+        doors = np.clip(dboxes[b, dk], 0.0, 1.0).astype(np.float32).reshape(-1, 4)
+        pairs = pair_doors_with_rooms(doors, rooms)
+        ok = pairs[:, 0] >= 0
+        preds.append(
+            CropPrediction(
+                room_boxes=rooms.reshape(-1, 4),
+                room_scores=q[b, keep].astype(np.float32),
+                door_boxes=doors[ok],
+                door_rooms=pairs[ok],
+                door_scores=dq[b, dk][ok].astype(np.float32),
             )
         )
     return preds

@@ -30,6 +30,10 @@ DEFAULT_WEIGHTS = "boxmap_small.pt"
 QUERY_PARAMS: tuple[str, ...] = ("query_embed.weight", "room_head.reference")
 """Parameters with one row per query: :func:`load_weights` copies them across query counts."""
 
+NEW_HEADS: tuple[str, ...] = ("door_map_head.",)
+"""Heads a pretrained net may lack: :func:`load_weights` leaves them at their initialisation (adding the
+door map to the shipped model)."""
+
 MAX_SIZE = 4096
 """Largest number a stored net config may hold (channels, layers, queries, input size)."""
 MAX_PARAMETERS = 2e8
@@ -188,7 +192,8 @@ def state_mismatch(expected: dict, found: dict) -> str | None:
 def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[str]:
     """Load ``state`` into ``net`` strictly, except that the per-query rows (:data:`QUERY_PARAMS`) may
     differ in number: the first ``min(M_src, M)`` rows are copied, further queries keep their
-    initialisation (warm-starting a net with more queries). Returns the names resized that way.
+    initialisation (warm-starting a net with more queries); and a head of :data:`NEW_HEADS` that ``state``
+    lacks altogether keeps its initialisation. Returns the names resized or initialised that way.
 
     Raises ``RuntimeError`` naming the first missing, unexpected or differently shaped tensor
     (:func:`state_mismatch`).
@@ -205,6 +210,12 @@ def load_weights(net: torch.nn.Module, state: dict[str, torch.Tensor]) -> list[s
             dst[:k] = src[:k]
             state[name] = dst
             resized.append(name)
+    for prefix in NEW_HEADS:
+        if not any(k.startswith(prefix) for k in state):
+            for name, t in own.items():
+                if name.startswith(prefix):
+                    state[name] = t
+                    resized.append(name)
     problem = state_mismatch(own, state)
     if problem:
         raise RuntimeError(problem)

@@ -26,6 +26,7 @@ from torch import Tensor, nn
 from boxmap.geometry.boxes import box_iou, generalized_box_iou, upper_pairs
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.geometry.tsdf import composite_diamond, composite_tsdf
+from boxmap.objectives.door_map_loss import door_map_terms
 from boxmap.objectives.matcher import HungarianMatcher, door_pair_targets
 
 __all__ = [
@@ -47,6 +48,9 @@ MATCHED_TERMS: tuple[str, ...] = (
     "match_door_l1",
     "match_door_giou",
     "match_door_ce",
+    "door_map_heat",
+    "door_map_l1",
+    "door_map_giou",
     "match_aux",
 )
 LOSS_TERMS: tuple[str, ...] = PAPER_TERMS + MATCHED_TERMS
@@ -163,12 +167,16 @@ class MatchedBoxLoss(nn.Module):
     adjacency mask would stop the gradient where the predicted rooms do not touch yet), negatives weighted
     by ``door_neg_weight``.
 
+    Direct doors (``door_map_*``, when the outputs carry the maps of the dense door head,
+    :class:`boxmap.model.door_map.DoorMapHead`, else 0):
+    :func:`~boxmap.objectives.door_map_loss.door_map_terms` against ``door_boxes``.
+
     ``match_aux``: when the outputs carry ``aux_outputs`` (earlier decoder layers, DETR's auxiliary
     decoding losses), the mean over those layers of ``w_l1 * l1 + w_giou * giou + w_ce * ce`` of their
     rooms, each layer matched on its own (``aux_weights = (w_l1, w_giou, w_ce)``, the criterion passes its
     room weights); 0 without.
 
-    ``forward(outputs, targets, indices=None) -> dict`` of the seven terms; ``indices`` from the matcher
+    ``forward(outputs, targets, indices=None) -> dict`` of the ten terms; ``indices`` from the matcher
     (computed when None).
     """
 
@@ -185,46 +193,11 @@ class MatchedBoxLoss(nn.Module):
         self.eos_coef, self.door_neg_weight = float(eos_coef), float(door_neg_weight)
         self.aux_weights = tuple(float(v) for v in aux_weights)
 
-    def room_terms(self, logits: Tensor, boxes: Tensor, targets, indices) -> tuple[Tensor, Tensor, Tensor]:
-        """(L1, 1 - GIoU, existence BCE) of the matched rooms (see the class docstring)."""
-        dev = boxes.device
-        bi = torch.cat([torch.full_like(s, b) for b, (s, _) in enumerate(indices)]).to(dev)
-        si = torch.cat([s for s, _ in indices]).to(dev)
-        src = boxes[bi, si]
-        tgt = torch.cat([t["room_boxes"][j] for t, (_, j) in zip(targets, indices, strict=True)]).to(src)
-        n_boxes = max(tgt.shape[0], 1)
-        l1 = (src - tgt).abs().sum() / n_boxes
-        giou = (1 - torch.diagonal(generalized_box_iou(src, tgt))).sum() / n_boxes
-        cls_t = torch.zeros_like(logits)
-        cls_t[bi, si] = 1.0
-        cls_w = torch.where(cls_t > 0, torch.ones_like(cls_t), torch.full_like(cls_t, self.eos_coef))
-        ce = F.binary_cross_entropy_with_logits(logits, cls_t, weight=cls_w)
-        return l1, giou, ce
-
-    def forward(
-        self,
-        outputs: Mapping[str, Tensor],
-        targets: list[dict[str, Tensor]],
-        indices: list[tuple[Tensor, Tensor]] | None = None,
-    ) -> dict[str, Tensor]:
-        logits, boxes = outputs["pred_logits"], outputs["pred_boxes"]
-        dev = boxes.device
-        bsz, m = logits.shape
-        if indices is None:
-            indices = self.matcher(outputs, targets)
-        l1, giou, ce = self.room_terms(logits, boxes, targets, indices)
-        aux = boxes.sum() * 0
-        layers = outputs.get("aux_outputs") or []
-        for a in layers:
-            w1, wg, wc = self.aux_weights
-            a_l1, a_giou, a_ce = self.room_terms(
-                a["pred_logits"], a["pred_boxes"], targets, self.matcher(a, targets)
-            )
-            aux = aux + (w1 * a_l1 + wg * a_giou + wc * a_ce) / len(layers)
-
-        # doors
+    def pair_door_terms(self, outputs, targets, indices) -> tuple[Tensor, Tensor, Tensor]:
+        """(L1, 1 - GIoU, BCE) of the pairwise door head, its targets through the room matching."""
+        boxes, raw = outputs["pred_boxes"], outputs["door_logits_raw"]
+        dev, m = boxes.device, raw.shape[-1]
         door_t = door_pair_targets(indices, targets)
-        raw = outputs["door_logits_raw"]
         dt = torch.zeros_like(raw)
         pb, pi, pj, dboxes = [], [], [], []
         for b, ((pairs, didx), t) in enumerate(zip(door_t, targets, strict=True)):
@@ -251,6 +224,45 @@ class MatchedBoxLoss(nn.Module):
             d_ce = F.binary_cross_entropy_with_logits(rl, rt, weight=rw)
         else:
             d_ce = raw.sum() * 0
+        return d_l1, d_giou, d_ce
+
+    def room_terms(self, logits: Tensor, boxes: Tensor, targets, indices) -> tuple[Tensor, Tensor, Tensor]:
+        """(L1, 1 - GIoU, existence BCE) of the matched rooms (see the class docstring)."""
+        dev = boxes.device
+        bi = torch.cat([torch.full_like(s, b) for b, (s, _) in enumerate(indices)]).to(dev)
+        si = torch.cat([s for s, _ in indices]).to(dev)
+        src = boxes[bi, si]
+        tgt = torch.cat([t["room_boxes"][j] for t, (_, j) in zip(targets, indices, strict=True)]).to(src)
+        n_boxes = max(tgt.shape[0], 1)
+        l1 = (src - tgt).abs().sum() / n_boxes
+        giou = (1 - torch.diagonal(generalized_box_iou(src, tgt))).sum() / n_boxes
+        cls_t = torch.zeros_like(logits)
+        cls_t[bi, si] = 1.0
+        cls_w = torch.where(cls_t > 0, torch.ones_like(cls_t), torch.full_like(cls_t, self.eos_coef))
+        ce = F.binary_cross_entropy_with_logits(logits, cls_t, weight=cls_w)
+        return l1, giou, ce
+
+    def forward(
+        self,
+        outputs: Mapping[str, Tensor],
+        targets: list[dict[str, Tensor]],
+        indices: list[tuple[Tensor, Tensor]] | None = None,
+    ) -> dict[str, Tensor]:
+        logits, boxes = outputs["pred_logits"], outputs["pred_boxes"]
+        if indices is None:
+            indices = self.matcher(outputs, targets)
+        l1, giou, ce = self.room_terms(logits, boxes, targets, indices)
+        aux = boxes.sum() * 0
+        layers = outputs.get("aux_outputs") or []
+        for a in layers:
+            w1, wg, wc = self.aux_weights
+            a_l1, a_giou, a_ce = self.room_terms(
+                a["pred_logits"], a["pred_boxes"], targets, self.matcher(a, targets)
+            )
+            aux = aux + (w1 * a_l1 + wg * a_giou + wc * a_ce) / len(layers)
+
+        d_l1, d_giou, d_ce = self.pair_door_terms(outputs, targets, indices)
+        heat, m_l1, m_giou = door_map_terms(outputs, targets)
         return {
             "match_l1": l1,
             "match_giou": giou,
@@ -258,8 +270,12 @@ class MatchedBoxLoss(nn.Module):
             "match_door_l1": d_l1,
             "match_door_giou": d_giou,
             "match_door_ce": d_ce,
+            "door_map_heat": heat,
+            "door_map_l1": m_l1,
+            "door_map_giou": m_giou,
             "match_aux": aux,
         }
+
 
 
 class BoxMapCriterion(nn.Module):

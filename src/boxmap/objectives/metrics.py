@@ -12,8 +12,9 @@ import torch
 from scipy.optimize import linear_sum_assignment
 from torch import Tensor
 
-from boxmap.geometry.boxes import box_iou, upper_pairs
+from boxmap.geometry.boxes import box_iou
 from boxmap.geometry.tsdf import render_boxmap
+from boxmap.model.postprocess import door_candidates
 
 __all__ = [
     "match_count",
@@ -69,9 +70,11 @@ def room_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: f
 
 @torch.no_grad()
 def door_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: float = 0.5):
-    """``(tp, n_pred, n_gt)`` of doors: the pairs ``i < j`` with ``sigmoid(door_logits) >= exist_threshold``
-    (masked by the adjacency) against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
-    boxes, probs = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
+    """``(tp, n_pred, n_gt)`` of doors: the proposed doors (:func:`~boxmap.model.postprocess.door_candidates`:
+    the direct head's queries, or the pairs ``i < j`` masked by the adjacency) with probability
+    ``>= exist_threshold`` against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
+    boxes, logits = door_candidates(outputs)
+    probs = logits.sigmoid()
     preds = [boxes[b][probs[b] >= exist_threshold] for b in range(len(targets))]
     return _counts(preds, targets, "door_boxes", iou_threshold)
 
@@ -121,7 +124,8 @@ def predicted_tsdf(
     """The TSDF ``[B, H, W]`` of the predicted rooms (and doors): eq. (4) with gates thresholded to 0/1
     (``hard``) or the probabilities themselves."""
     q = outputs["pred_logits"].sigmoid()
-    db, dp = upper_pairs(outputs["door_boxes"]), upper_pairs(outputs["door_logits"]).sigmoid()
+    db, dl = door_candidates(outputs)
+    dp = dl.sigmoid()
     if hard:
         q, dp = (q >= exist_threshold).to(q.dtype), (dp >= exist_threshold).to(dp.dtype)
     if not include_doors:

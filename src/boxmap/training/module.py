@@ -24,11 +24,10 @@ from omegaconf import OmegaConf
 from torch import nn
 
 from boxmap.errors import BoxMapError
-from boxmap.geometry.boxes import upper_pairs
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.mapping.refine import measured_of_input, refine_prediction
-from boxmap.model.postprocess import outputs_to_predictions
-from boxmap.model.weights import load_net, load_weights
+from boxmap.model.postprocess import door_candidates, outputs_to_predictions
+from boxmap.model.weights import NEW_HEADS, load_net, load_weights
 from boxmap.objectives.metrics import door_counts, f1_scores, predicted_tsdf, prediction_counts, room_counts
 from boxmap.training.images import prediction_panel
 
@@ -46,7 +45,10 @@ class BoxMapLitModule(pl.LightningModule):
     net_config: the net's constructor kwargs, saved in checkpoints so :mod:`boxmap.predict` can rebuild it.
     pretrained: weights to start from (a weights file, a checkpoint, or ``"shipped"`` for the packaged
         model); their net must have the same architecture, but for the number of queries (the first
-        queries are copied, :func:`boxmap.model.weights.load_weights`).
+        queries are copied, :func:`boxmap.model.weights.load_weights`), and a head they lack
+        (:data:`~boxmap.model.weights.NEW_HEADS`) starts from its initialisation.
+    new_head_lr_factor: the learning rate of such a new head, as a multiple of the optimiser's (a head
+        trained from scratch beside a pretrained net).
     """
     def __init__(
         self,
@@ -59,6 +61,7 @@ class BoxMapLitModule(pl.LightningModule):
         name: str = "",
         net_config: dict | None = None,
         pretrained: str | None = None,
+        new_head_lr_factor: float = 1.0,
     ):
         super().__init__()
         if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
@@ -71,10 +74,14 @@ class BoxMapLitModule(pl.LightningModule):
         self.gamma_px = float(gamma_px)
         self.image_every_n_steps = int(image_every_n_steps)
         self._val_counts = None
+        self._last_keys: set[str] = set()
+        self.new_head_lr_factor = float(new_head_lr_factor)
+        self._new_params: set[str] = set()
         if pretrained:
             src, _ = load_net(pretrained)
             try:
-                load_weights(self.net, src.state_dict())
+                loaded = load_weights(self.net, src.state_dict())
+                self._new_params = {n for n in loaded if n.startswith(NEW_HEADS)}
             except RuntimeError as e:
                 raise BoxMapError(
                     f"{pretrained}: pretrained weights do not fit model={name} ({str(e).splitlines()[0]})"
@@ -121,13 +128,14 @@ class BoxMapLitModule(pl.LightningModule):
 
     def on_validation_epoch_start(self) -> None:
         z = [0, 0, 0]
-        self._val_counts = {"room": z, "door": z, "room_refined": z, "door_refined": z, "mae": 0.0, "n": 0}
+        self._val_counts = {"room": z, "door": z, "door_pairwise": z, "room_refined": z, "door_refined": z,
+                            "mae": 0.0, "n": 0}
 
     def validation_step(self, batch, batch_idx):
         out, _ = self._losses(batch, "val")
         c = self._counts(out, batch, refined=True)
         acc = self._val_counts
-        for k in ("room", "door", "room_refined", "door_refined"):
+        for k in ("room", "door", "door_pairwise", "room_refined", "door_refined"):
             acc[k] = [a + b for a, b in zip(acc[k], c[k], strict=True)]
         acc["mae"] += c["mae"]
         acc["n"] += c["n"]
@@ -156,6 +164,8 @@ class BoxMapLitModule(pl.LightningModule):
                 "val/door_f1_refined": f1_scores(*acc["door_refined"])["f1"],
             }
         )
+        if "door_map_logits" in self._last_keys:  # the pairwise head of a net with a direct one
+            self.log("val/door_f1_pairwise", f1_scores(*acc["door_pairwise"])["f1"])
 
     def test_step(self, batch, batch_idx):
         return self.validation_step(batch, batch_idx)
@@ -174,7 +184,10 @@ class BoxMapLitModule(pl.LightningModule):
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px)
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
-        c = {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        pairwise = {k: v for k, v in out.items() if not k.startswith("door_map_")}
+        self._last_keys = set(out)
+        c = {"room": room, "door": door, "door_pairwise": list(door_counts(pairwise, batch["targets"])),
+             "mae": mae, "n": int(batch["tsdf"].shape[0])}
         if refined:
             inputs = batch["input"].cpu().numpy()
             measured = batch.get("measured")
@@ -198,8 +211,8 @@ class BoxMapLitModule(pl.LightningModule):
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px).cpu().numpy()
         keep = (out["pred_logits"].sigmoid() >= 0.5).cpu().numpy()
-        dboxes = upper_pairs(out["door_boxes"]).cpu().numpy()
-        dkeep = (upper_pairs(out["door_logits"]).sigmoid() >= 0.5).cpu().numpy()
+        dboxes, dlogits = door_candidates(out)
+        dboxes, dkeep = dboxes.cpu().numpy(), (dlogits.sigmoid() >= 0.5).cpu().numpy()
         rows = []
         for b in range(min(n, batch["input"].shape[0])):
             rows.append(
@@ -217,7 +230,16 @@ class BoxMapLitModule(pl.LightningModule):
 
     # --- optimisation --------------------------------------------------------------------------------
     def configure_optimizers(self):
-        opt = self.optimizer_factory(params=self.parameters())
+        params = self.parameters()
+        if self._new_params and self.new_head_lr_factor != 1.0:
+            base = self.optimizer_factory.keywords["lr"]
+            named = list(self.net.named_parameters())
+            params = [
+                {"params": [p for n, p in named if n not in self._new_params]},
+                {"params": [p for n, p in named if n in self._new_params],
+                 "lr": base * self.new_head_lr_factor},
+            ]
+        opt = self.optimizer_factory(params=params)
         if self.scheduler_factory is None:
             return opt
         sched = self.scheduler_factory(optimizer=opt)
