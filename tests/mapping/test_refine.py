@@ -143,6 +143,17 @@ def test_merge_closed_rooms_replaces_splits_and_keeps_the_rest():
     assert np.allclose(scores, [1.0, 0.9, 1.0]) and index.tolist() == [0, -1, 1]
 
 
+def test_merge_closed_rooms_keeps_both_rectangles_of_an_l_room():
+    # an L seen whole: its two maximal rectangles overlap, and the network predicted both; the second
+    # closed rectangle must not overwrite the row the first one took (the leg was lost that way)
+    leg, top = [0.55, 0.1, 0.75, 0.9], [0.5, 0.1, 0.75, 0.5]
+    boxes = np.array([[0.5, 0.1, 0.75, 0.5], [0.55, 0.08, 0.75, 0.9], [0.1, 0.1, 0.4, 0.5]])
+    out, scores, index, exact = merge_closed_rooms(boxes, np.array([0.9, 0.8, 0.9]), np.array([leg, top]))
+    assert any(np.allclose(b, leg) for b in out) and any(np.allclose(b, top) for b in out)
+    assert exact.sum() == 2 and len(out) == 3
+    assert np.allclose(out[index[2]], boxes[2])  # the room beside it is untouched
+
+
 def _two_rooms():
     """Two rooms side by side, a 1-px wall at x = 20 with a 6-px door at rows 12..18, all measured."""
     grid = np.full((40, 40), OCCUPIED, np.uint8)

@@ -125,18 +125,18 @@ def merge_closed_rooms(
         area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
         iou = inter / np.maximum(area + (c[2] - c[0]) * (c[3] - c[1]) - inter, 1e-12)
         inside = inter / np.maximum(area, 1e-12)
-        iou = np.where(keep, iou, -1.0)
+        iou = np.where(keep & ~closed_rows, iou, -1.0)  # a row another closed room took is that room's
         if len(boxes) and iou.max() >= min_iou:
             best = int(np.argmax(iou))
             boxes[best], scores[best] = c, 1.0
             closed_rows[best] = True
-            drop = keep & (inside >= min_inside)
+            drop = keep & ~closed_rows & (inside >= min_inside)
             drop[best] = False
             keep &= ~drop
             keep[best] = True
             boxes = boxes.copy()
         else:
-            keep &= ~(inside >= min_inside)
+            keep &= ~(~closed_rows & (inside >= min_inside))
             new_b.append(c)
             new_s.append(1.0)
     # rooms do not overlap: a network box reaching into a room seen whole (through its doorway, say)
