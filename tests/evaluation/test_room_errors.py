@@ -28,6 +28,9 @@ def test_room_classes_tell_the_failures_apart():
     assert classes == ["matched", "merged", "merged", "split", "truncated", "missed, measured",
                        "missed, unmeasured, doorway measured", "missed, unmeasured"]
     assert phantom == 1
+    # matched at IoU >= 0.5 but with a fifth of it missing (an L-room's leg): counted apart
+    classes, _ = room_classes([mask(0, 10, 0, 10)], [mask(0, 10, 0, 8)], acc, [False])
+    assert classes == ["matched, part missing"]
     # a room over twice its size is overgrown, not matched
     classes, _ = room_classes([mask(0, 10, 0, 10)], [mask(0, 20, 0, 14)], acc, [False])
     assert classes == ["overgrown"]
@@ -55,4 +58,5 @@ def test_error_analysis_writes_its_classes_for_every_ground_truth_room(tmp_path)
     assert len(ep["rooms"]) == t["ground_truth_rooms"] == sum(t["rooms"].values()) > 0
     assert sum(t["doors"].values()) == t["ground_truth_doors"]
     assert ep["room_recall"]["ground truth"] == 1.0  # ground-truth boxes find every room
-    assert (out / "worst.png").stat().st_size > 10_000 and "| matched |" in (out / "errors.md").read_text()
+    assert (out / "worst.png").stat().st_size > 10_000 and (out / "worst_whole.png").is_file()
+    assert "| matched |" in (out / "errors.md").read_text()

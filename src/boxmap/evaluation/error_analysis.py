@@ -9,7 +9,9 @@ one class; the steps the network run saves or adds are set against the rooms it 
     python -m boxmap.evaluation.error_analysis --out runs/errors/val-paper eval.n_plans=20
 
 Writes ``OUT/errors.json`` (per episode: steps of both runs, room and door classes, phantoms, stop
-reasons; totals), ``OUT/errors.md`` (the totals as a table) and ``OUT/worst.png`` (the worst episodes).
+reasons; totals), ``OUT/errors.md`` (the totals as a table), ``OUT/worst.png`` (the worst episodes by
+room recall) and ``OUT/worst_whole.png`` (the lowest final-map SSIM among the episodes that found every
+room).
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ def analyse_episode(world, runs: dict) -> dict:
         "plan": net_row["plan"], "start_index": net_row["start_index"], "seed": net_row["seed"],
         "steps": {"network": net_row["steps"], "ground truth": gt_row["steps"]},
         "room_recall": {"network": net_row["room_recall"], "ground truth": gt_row["room_recall"]},
+        "ssim": {"network": net_row["ssim"], "ground truth": gt_row["ssim"]},
         "stop_reason": {"network": net_row["stop_reason"], "ground truth": gt_row["stop_reason"]},
         "rooms": rooms, "phantom_rooms": phantom, "doors": doors, "phantom_doors": phantom_doors,
     }
@@ -127,6 +130,10 @@ def run_analysis(overrides: Sequence[str], out: Path, worst: int = 4, progress: 
     order = sorted(range(len(episodes)), key=lambda i: (episodes[i]["room_recall"]["network"],
                                                         -episodes[i]["steps"]["ground truth"]))
     worst_figure([(episodes[i], *kept[i]) for i in order[:worst]], out / "worst.png")
+    whole = sorted((i for i, e in enumerate(episodes) if e["room_recall"]["network"] == 1.0),
+                   key=lambda i: episodes[i]["ssim"]["network"])
+    worst_figure([(episodes[i], *kept[i]) for i in whole[:worst]], out / "worst_whole.png",
+                 "Greedy, paper protocol: lowest-SSIM episodes in which the network found every room")
     return t
 
 
@@ -146,7 +153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     t = run_analysis(args.overrides, Path(args.out), args.worst, progress=not args.no_progress)
     print(table(t))
-    print(f"wrote {args.out}/errors.json, errors.md, worst.png")
+    print(f"wrote {args.out}/errors.json, errors.md, worst.png, worst_whole.png")
     return 0
 
 

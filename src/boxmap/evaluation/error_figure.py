@@ -9,8 +9,8 @@ import numpy as np
 from boxmap.evaluation.room_errors import ROOM_CLASSES
 from boxmap.explore.plots import map_image, pyplot
 
-CLASS_COLOURS = dict(zip(ROOM_CLASSES, ("#4daf4a", "#984ea3", "#ff7f00", "#ffd92f", "#a65628", "#e41a1c",
-                                        "#f781bf", "#377eb8"), strict=True))
+CLASS_COLOURS = dict(zip(ROOM_CLASSES, ("#4daf4a", "#b3de69", "#984ea3", "#ff7f00", "#ffd92f", "#a65628",
+                                        "#e41a1c", "#f781bf", "#377eb8"), strict=True))
 
 
 def _extent(world) -> list[float]:
@@ -42,7 +42,10 @@ def _boxes(ax, plt, graph, world, colour: str) -> None:
         ax.add_patch(plt.Rectangle((u0, v0), u1 - u0, v1 - v0, fill=False, ec=colour, lw=1.0))
 
 
-def worst_figure(rows, out: str | Path) -> Path:
+WORST_TITLE = "Greedy, paper protocol: worst episodes of the network against ground-truth boxes"
+
+
+def worst_figure(rows, out: str | Path, title: str = WORST_TITLE) -> Path:
     """One row per ``(episode record, world, runs)``: the ground truth coloured by class with the network's
     path; the network's measured map with its final graph's boxes; the ground-truth-box run's path."""
     plt = pyplot()
@@ -61,20 +64,21 @@ def worst_figure(rows, out: str | Path) -> Path:
         _boxes(ax, plt, net_graph, world, "tab:orange")
         _path(ax, net_res, world, "tab:green", "path")
         ax.set_title(f"network: {ep['steps']['network']} steps, room recall "
-                     f"{ep['room_recall']['network']:.2f} (measured map, final rooms)", fontsize=9)
+                     f"{ep['room_recall']['network']:.2f}, SSIM {ep['ssim']['network']:.2f}\n"
+                     "(measured map, final rooms)", fontsize=9)
         ax = axes[i, 2]
         ax.imshow(map_image(gt_res.final_grid), extent=_extent(world), interpolation="nearest")
         _path(ax, gt_res, world, "tab:blue", "path")
         ax.set_title(f"ground-truth boxes: {ep['steps']['ground truth']} steps, room recall "
-                     f"{ep['room_recall']['ground truth']:.2f}", fontsize=9)
+                     f"{ep['room_recall']['ground truth']:.2f}, SSIM {ep['ssim']['ground truth']:.2f}",
+                     fontsize=9)
         for a in axes[i]:
             a.set_xlabel("x (m)", fontsize=8)
             a.set_ylabel("y (m)", fontsize=8)
             a.tick_params(labelsize=7)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in CLASS_COLOURS.values()]
     fig.legend(handles, list(CLASS_COLOURS), loc="lower center", ncol=4, fontsize=8, title="room class")
-    fig.suptitle("Greedy, paper protocol: worst episodes of the network against ground-truth boxes",
-                 fontsize=11)
+    fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, 1.3 / height, 1, 1 - 0.4 / height))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -3,7 +3,10 @@
 Rooms (masks on the world grid), first class that applies:
 
 * ``matched``: matched one-to-one at IoU >= 0.5 (:func:`boxmap.explore.metrics.matched_pairs`, the rule
-  of ``room_recall``);
+  of ``room_recall``), its partner holding at least :data:`WHOLE` of it;
+* ``matched, part missing``: matched, but its partner holds less than :data:`WHOLE` of it (typically the
+  leg of an L-shaped room that the graph never got a box for): counted by ``room_recall``, paid for in
+  SSIM and Hamming;
 * ``merged``: one final-map room holds at least half of this room and half of another ground-truth room;
 * ``split``: two or more final-map rooms each hold at least :data:`PART` of it, together at least half;
 * ``truncated``: the best final-map room (IoU >= :data:`TOUCH`) holds less than half of it: its extent
@@ -29,8 +32,8 @@ import numpy as np
 from boxmap.explore.metrics import iou_matrix, matched_pairs
 from boxmap.world.grid import FREE
 
-ROOM_CLASSES = ("matched", "merged", "split", "truncated", "overgrown", "missed, measured",
-                "missed, unmeasured, doorway measured", "missed, unmeasured")
+ROOM_CLASSES = ("matched", "matched, part missing", "merged", "split", "truncated", "overgrown",
+                "missed, measured", "missed, unmeasured, doorway measured", "missed, unmeasured")
 DOOR_CLASSES = ("found", "misplaced", "missing")
 TOUCH = 0.1
 """Least IoU for a final-map room to count as touching a ground-truth room."""
@@ -38,15 +41,18 @@ PART = 0.2
 """Least share of a ground-truth room a final-map room must hold to count as one of its parts."""
 SEEN = 0.05
 """Least measured-free share of a ground-truth room for it to count as measured."""
+WHOLE = 0.9
+"""Least share of a matched ground-truth room its final-map partner must hold to count as whole."""
 DOOR_NEAR_PX = 5.0
 DOOR_FAR_PX = 15.0
 
 
-def _room_class(g: int, gt, pred, ious, inter, matched: set[int], observed: np.ndarray, door_seen) -> str:
-    if g in matched:
-        return "matched"
+def _room_class(g: int, gt, pred, ious, inter, matched: dict[int, int], observed: np.ndarray,
+                door_seen) -> str:
     area = max(int(gt[g].sum()), 1)
     share = inter[g] / area  # share of room g each final-map room holds
+    if g in matched:
+        return "matched" if share[matched[g]] >= WHOLE else "matched, part missing"
     others = np.delete(np.arange(len(gt)), g)
     for p in np.flatnonzero(share >= 0.5):
         if any(inter[o, p] >= 0.5 * max(int(gt[o].sum()), 1) for o in others):
@@ -70,7 +76,7 @@ def room_classes(gt: list[np.ndarray], pred: list[np.ndarray], accumulated: np.n
     ious = iou_matrix(gt, pred)
     inter = np.array([[np.count_nonzero(a & b) for b in pred] for a in gt], dtype=np.float64)
     inter = inter.reshape(len(gt), len(pred))
-    matched = {g for g, _ in matched_pairs(ious)}
+    matched = {int(g): int(p) for g, p in matched_pairs(ious)}
     free = np.asarray(accumulated) == FREE
     observed = np.array([np.count_nonzero(m & free) / max(int(m.sum()), 1) for m in gt])
     classes = [_room_class(g, gt, pred, ious, inter, matched, observed, door_seen) for g in range(len(gt))]
