@@ -67,3 +67,14 @@ def _world(seed: int, rooms: int) -> Raster:
 def world_of():
     """``world_of(seed, rooms)``: the rasterised generated plan (cached, shared: do not modify it)."""
     return _world
+
+
+@pytest.fixture
+def one_thread():
+    """torch on one thread for the test (small ops: more threads only contend on a shared CPU)."""
+    import torch
+
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)

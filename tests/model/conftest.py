@@ -64,3 +64,25 @@ def make_batch(n: int = 4, seed: int = 0, gamma_px: float = 4.0):
 def synthetic_batch():
     """:func:`make_batch`: ``synthetic_batch(n, seed, gamma_px) -> (x, targets)``."""
     return make_batch
+
+
+def _overfit(net, x, targets, crit, steps: int, lr: float = 3e-3):
+    """Train ``net`` on the one batch ``(x, targets)`` for ``steps`` AdamW steps (one-cycle lr), then
+    return its outputs in eval mode."""
+    opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=0.0)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=steps, pct_start=0.15)
+    for _ in range(steps):
+        loss = crit(net(x), targets)["loss/total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+    net.eval()
+    with torch.no_grad():
+        return net(x)
+
+
+@pytest.fixture
+def overfit():
+    """:func:`_overfit`: ``overfit(net, x, targets, criterion, steps) -> outputs`` (one batch)."""
+    return _overfit

@@ -21,14 +21,6 @@ TINY = dict(
 )
 
 
-@pytest.fixture
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def test_peak_picking_leaves_one_cell_per_door():
     net = BoxMapNet(**TINY, door_map=True).eval()
     crafted = torch.zeros(1, 5, 16, 16)
@@ -119,23 +111,12 @@ def test_door_map_loss_trains_the_head_not_the_rooms(synthetic_batch, loss_weigh
     assert net.room_head.class_embed.weight.grad is None or not net.room_head.class_embed.weight.grad.any()
 
 
-def test_overfit_one_batch_doors_through_the_door_map(one_thread, synthetic_batch, loss_weights):
+def test_overfit_one_batch_doors_through_the_door_map(one_thread, synthetic_batch, loss_weights, overfit):
     torch.manual_seed(0)
     x, targets = synthetic_batch(2, seed=0)
     net = BoxMapNet(**TINY, door_map=True)
     crit = BoxMapCriterion(mode="matched", weights=loss_weights, log_all=False)
-    steps = 250
-    opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=0.0)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=steps, pct_start=0.15)
-    for _ in range(steps):
-        loss = crit(net(x), targets)["loss/total"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        sched.step()
-    net.eval()
-    with torch.no_grad():
-        out = net(x)
+    out = overfit(net, x, targets, crit, steps=250)
     assert room_f1(out, targets, iou_threshold=0.8)["f1"] == 1.0
     assert door_f1(out, targets, iou_threshold=0.5)["f1"] == 1.0, door_f1(out, targets, iou_threshold=0.5)
     for p, t in zip(outputs_to_predictions(out), targets, strict=True):

@@ -1,6 +1,5 @@
 """A tiny BoxMapNet overfits one synthetic batch with the matched loss."""
 
-import pytest
 import torch
 
 from boxmap.geometry.boxes import box_iou
@@ -9,15 +8,7 @@ from boxmap.objectives.losses import BoxMapCriterion
 from boxmap.objectives.metrics import door_f1, room_f1
 
 
-@pytest.fixture
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)  # small ops: threads only contend on a shared CPU
-    yield
-    torch.set_num_threads(n)
-
-
-def test_overfit_one_batch_matched(one_thread, synthetic_batch, loss_weights):
+def test_overfit_one_batch_matched(one_thread, synthetic_batch, loss_weights, overfit):
     torch.manual_seed(0)
     x, targets = synthetic_batch(4, seed=0)
     net = BoxMapNet(
@@ -33,20 +24,10 @@ def test_overfit_one_batch_matched(one_thread, synthetic_batch, loss_weights):
         query_init="spread",
     )
     crit = BoxMapCriterion(mode="matched", weights=loss_weights, log_all=False)
-    steps = 300
-    opt = torch.optim.AdamW(net.parameters(), lr=3e-3, weight_decay=0.0)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=3e-3, total_steps=steps, pct_start=0.15)
     with torch.no_grad():
         first = crit(net(x), targets)["loss/total"].item()
-    for _ in range(steps):
-        loss = crit(net(x), targets)["loss/total"]
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        sched.step()
-    net.eval()
+    out = overfit(net, x, targets, crit, steps=300)
     with torch.no_grad():
-        out = net(x)
         last = crit(out, targets)["loss/total"].item()
     assert last < 0.1 * first, (first, last)
     # every ground-truth room box is found at IoU >= 0.8, and nothing else exists

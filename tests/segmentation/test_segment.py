@@ -8,7 +8,6 @@ import functools
 import cv2
 import numpy as np
 import pytest
-import torch
 
 from boxmap.errors import BoxMapError
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
@@ -33,15 +32,6 @@ def _plan_map(seed: int):
 @functools.lru_cache(maxsize=1)
 def _predictor():
     return ModelPredictor(load_predictor())
-
-
-@pytest.fixture
-def one_thread():
-    """torch on one thread for the test (as the CLI runs it: crops one at a time, more threads contend)."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
 
 
 def test_code_defaults_are_the_config():
