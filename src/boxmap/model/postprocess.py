@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 from torch import Tensor
 
 from boxmap.geometry.boxes import upper_pairs
@@ -70,55 +69,38 @@ def pair_doors_with_rooms(
 def outputs_to_predictions(out: dict, threshold: float = 0.5) -> list[CropPrediction]:
     """BoxMapNet outputs (a batch) -> one :class:`CropPrediction` per sample. With the door map the
     doors are its peaks above ``threshold``, each joined to the two kept rooms it touches
-    (:func:`pair_doors_with_rooms`; doors touching fewer are dropped)."""
-    if "door_map_logits" in out:
-        return _direct_predictions(out, threshold)
+    (:func:`pair_doors_with_rooms`; doors touching fewer are dropped); else the pairs of kept rooms whose
+    door probability passes ``threshold``."""
+    direct = "door_map_logits" in out
     q = out["pred_logits"].sigmoid().detach().cpu().numpy()
     boxes = out["pred_boxes"].detach().cpu().numpy()
-    dq = out["door_logits"].sigmoid().detach().cpu().numpy()
-    dboxes = out["door_boxes"].detach().cpu().numpy()
+    dq = out["door_map_logits" if direct else "door_logits"].sigmoid().detach().cpu().numpy()
+    dboxes = out["door_map_boxes" if direct else "door_boxes"].detach().cpu().numpy()
+    doors_of = _door_map_doors if direct else _pair_doors
     preds = []
     for b in range(q.shape[0]):
         keep = np.flatnonzero(q[b] >= threshold)
-        index = {int(k): n for n, k in enumerate(keep)}
-        ii, jj = np.triu_indices(q.shape[1], 1)
-        ok = (dq[b, ii, jj] >= threshold) & np.isin(ii, keep) & np.isin(jj, keep)
-        ii, jj = ii[ok], jj[ok]
-        preds.append(
-            CropPrediction(
-                room_boxes=np.clip(boxes[b, keep], 0.0, 1.0).astype(np.float32),
-                room_scores=q[b, keep].astype(np.float32),
-                door_boxes=np.clip(dboxes[b, ii, jj], 0.0, 1.0).astype(np.float32).reshape(-1, 4),
-                door_rooms=np.array(
-                    [[index[int(i)], index[int(j)]] for i, j in zip(ii, jj, strict=True)], dtype=np.int64
-                ).reshape(-1, 2),
-                door_scores=dq[b, ii, jj].astype(np.float32),
-            )
-        )
+        rooms = np.clip(boxes[b, keep], 0.0, 1.0).astype(np.float32).reshape(-1, 4)
+        doors = doors_of(dq[b], dboxes[b], keep, rooms, threshold)  # (boxes, rooms, scores)
+        preds.append(CropPrediction(rooms, q[b, keep].astype(np.float32), *doors))
     return preds
 
 
-@torch.no_grad()
-def _direct_predictions(out: dict, threshold: float) -> list[CropPrediction]:
-    q = out["pred_logits"].sigmoid().cpu().numpy()
-    boxes = out["pred_boxes"].cpu().numpy()
-    dq = out["door_map_logits"].sigmoid().cpu().numpy()
-    dboxes = out["door_map_boxes"].cpu().numpy()
-    preds = []
-    for b in range(q.shape[0]):
-        keep = np.flatnonzero(q[b] >= threshold)
-        rooms = np.clip(boxes[b, keep], 0.0, 1.0).astype(np.float32)
-        dk = np.flatnonzero(dq[b] >= threshold)
-        doors = np.clip(dboxes[b, dk], 0.0, 1.0).astype(np.float32).reshape(-1, 4)
-        pairs = pair_doors_with_rooms(doors, rooms)
-        ok = pairs[:, 0] >= 0
-        preds.append(
-            CropPrediction(
-                room_boxes=rooms.reshape(-1, 4),
-                room_scores=q[b, keep].astype(np.float32),
-                door_boxes=doors[ok],
-                door_rooms=pairs[ok],
-                door_scores=dq[b, dk][ok].astype(np.float32),
-            )
-        )
-    return preds
+def _pair_doors(dq, dboxes, keep, rooms, threshold):
+    """Doors of the pairwise head (``dq [M, M]``, ``dboxes [M, M, 4]``) between kept rooms."""
+    index = {int(k): n for n, k in enumerate(keep)}
+    ii, jj = np.triu_indices(dq.shape[0], 1)
+    ok = (dq[ii, jj] >= threshold) & np.isin(ii, keep) & np.isin(jj, keep)
+    ii, jj = ii[ok], jj[ok]
+    pairs = np.array([[index[int(i)], index[int(j)]] for i, j in zip(ii, jj, strict=True)], dtype=np.int64)
+    return (np.clip(dboxes[ii, jj], 0.0, 1.0).astype(np.float32).reshape(-1, 4), pairs.reshape(-1, 2),
+            dq[ii, jj].astype(np.float32))
+
+
+def _door_map_doors(dq, dboxes, keep, rooms, threshold):
+    """Door-map peaks (``dq [P]``, ``dboxes [P, 4]``) that join two of the kept ``rooms``."""
+    dk = np.flatnonzero(dq >= threshold)
+    doors = np.clip(dboxes[dk], 0.0, 1.0).astype(np.float32).reshape(-1, 4)
+    pairs = pair_doors_with_rooms(doors, rooms)
+    ok = pairs[:, 0] >= 0
+    return doors[ok], pairs[ok], dq[dk][ok].astype(np.float32)

@@ -9,6 +9,7 @@ the number of doors. The box predicted at each door's centre cell gets L1 (sum o
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -24,9 +25,7 @@ def centre_cells(door_boxes: Tensor, h: int, w: int) -> tuple[Tensor, Tensor]:
     inside = ((c >= 0) & (c < 1)).all(dim=1)
     rows = torch.nonzero(inside).flatten()
     cell = (c[rows, 1] * h).long().clamp(0, h - 1) * w + (c[rows, 0] * w).long().clamp(0, w - 1)
-    first = torch.ones_like(cell, dtype=torch.bool)
-    for k in range(1, len(cell)):
-        first[k] = not bool((cell[:k] == cell[k]).any())
+    first = torch.as_tensor(np.sort(np.unique(cell.cpu().numpy(), return_index=True)[1]), dtype=torch.long)
     return rows[first], cell[first]
 
 

@@ -277,7 +277,6 @@ class MatchedBoxLoss(nn.Module):
         }
 
 
-
 class BoxMapCriterion(nn.Module):
     """All BoxMap losses, combined by ``mode``.
 

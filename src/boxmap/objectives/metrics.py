@@ -71,7 +71,7 @@ def room_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: f
 @torch.no_grad()
 def door_counts(outputs, targets, iou_threshold: float = 0.5, exist_threshold: float = 0.5):
     """``(tp, n_pred, n_gt)`` of doors: the proposed doors (:func:`~boxmap.model.postprocess.door_candidates`:
-    the direct head's queries, or the pairs ``i < j`` masked by the adjacency) with probability
+    the door map's peaks, or the pairs ``i < j`` masked by the adjacency) with probability
     ``>= exist_threshold`` against ``door_boxes``, matched one-to-one at IoU >= ``iou_threshold``."""
     boxes, logits = door_candidates(outputs)
     probs = logits.sigmoid()

@@ -74,7 +74,6 @@ class BoxMapLitModule(pl.LightningModule):
         self.gamma_px = float(gamma_px)
         self.image_every_n_steps = int(image_every_n_steps)
         self._val_counts = None
-        self._last_keys: set[str] = set()
         self.new_head_lr_factor = float(new_head_lr_factor)
         self._new_params: set[str] = set()
         if pretrained:
@@ -128,15 +127,15 @@ class BoxMapLitModule(pl.LightningModule):
 
     def on_validation_epoch_start(self) -> None:
         z = [0, 0, 0]
-        self._val_counts = {"room": z, "door": z, "door_pairwise": z, "room_refined": z, "door_refined": z,
-                            "mae": 0.0, "n": 0}
+        self._val_counts = {"room": z, "door": z, "room_refined": z, "door_refined": z, "mae": 0.0, "n": 0}
 
     def validation_step(self, batch, batch_idx):
         out, _ = self._losses(batch, "val")
         c = self._counts(out, batch, refined=True)
         acc = self._val_counts
         for k in ("room", "door", "door_pairwise", "room_refined", "door_refined"):
-            acc[k] = [a + b for a, b in zip(acc[k], c[k], strict=True)]
+            if k in c:  # door_pairwise: only a net with a door map has a second door head
+                acc[k] = [a + b for a, b in zip(acc.get(k, [0, 0, 0]), c[k], strict=True)]
         acc["mae"] += c["mae"]
         acc["n"] += c["n"]
         if batch_idx == 0:
@@ -164,7 +163,7 @@ class BoxMapLitModule(pl.LightningModule):
                 "val/door_f1_refined": f1_scores(*acc["door_refined"])["f1"],
             }
         )
-        if "door_map_logits" in self._last_keys:  # the pairwise head of a net with a direct one
+        if "door_pairwise" in acc:  # the pairwise head of a net with a door map
             self.log("val/door_f1_pairwise", f1_scores(*acc["door_pairwise"])["f1"])
 
     def test_step(self, batch, batch_idx):
@@ -184,10 +183,10 @@ class BoxMapLitModule(pl.LightningModule):
         h, w = batch["tsdf"].shape[-2:]
         pred = predicted_tsdf(out, h, w, self.gamma_px)
         mae = (pred - batch["tsdf"]).abs().mean(dim=(1, 2)).sum().item()
-        pairwise = {k: v for k, v in out.items() if not k.startswith("door_map_")}
-        self._last_keys = set(out)
-        c = {"room": room, "door": door, "door_pairwise": list(door_counts(pairwise, batch["targets"])),
-             "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        c = {"room": room, "door": door, "mae": mae, "n": int(batch["tsdf"].shape[0])}
+        if "door_map_logits" in out:  # the pairwise head beside it, for comparison
+            pairwise = {k: v for k, v in out.items() if not k.startswith("door_map_")}
+            c["door_pairwise"] = list(door_counts(pairwise, batch["targets"]))
         if refined:
             inputs = batch["input"].cpu().numpy()
             measured = batch.get("measured")
