@@ -14,3 +14,4 @@ explore_table:
   n_rooms: 5
   n_starts: 1
   strategies: [greedy, rh, frontier, oracle]
+  mode: paper     # the graph strategies' mode (eval.mode): paper | compact | grid

@@ -22,6 +22,7 @@ finish_known_share: 0.95   # a room box hides its frontiers once this share of i
 finish_edge_px: 0.0        # frontiers this far inside a room box's edge still count
 final_refine: true         # the final map is the graph checked once against the accumulated map
 final_kwargs: {}           # keywords of TopoGraph.consolidated
+drop_unreachable: true     # paper: rooms out of reach at the stop that measured walls seal off leave the final map
 memory: graph              # grid: the accumulated map is kept whatever the mode (Hybrid's input)
 mode: grid                 # the map each step reads: grid | paper | compact (eval.mode sets it)
 check_view: merged         # paper/compact door check: merged (rendered graph + scan) | scan

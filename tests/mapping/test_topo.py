@@ -217,3 +217,13 @@ def test_consolidated_graph_takes_the_rooms_the_map_shows_whole():
 
 def iou_of(box, boxes):
     return iou_np(np.asarray(box, float), np.asarray(boxes, float))[0]
+
+
+def test_without_rooms_drops_the_boxes_their_doors_and_edges_and_leaves_the_graph_alone():
+    g = TopoGraph.from_boxes((60, 60), [[2, 2, 20, 20], [20, 2, 40, 20], [30, 10, 50, 40]],
+                             door_boxes=[[19, 8, 21, 12]], door_rooms=[[0, 1]])
+    g.same_room = {(1, 2)}
+    h = g.without_rooms([1])
+    assert set(h.rooms) == {0, 2} and not h.doors and not h.same_room
+    assert set(g.rooms) == {0, 1, 2} and len(g.doors) == 1 and g.same_room == {(1, 2)}
+    assert h.render()[5, 30] != g.render()[5, 30]  # the dropped box is no longer free

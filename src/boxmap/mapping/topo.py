@@ -64,6 +64,7 @@ Modules
 
 from __future__ import annotations
 
+import copy
 import struct
 from dataclasses import dataclass, field
 
@@ -288,6 +289,15 @@ class TopoGraph:
         rooms the map shows whole become exact, measured openings doors
         (:func:`boxmap.mapping.consolidate.consolidated` says how)."""
         return consolidate.consolidated(self, grid, match_iou, min_seen_free, max_boxes, coverage)
+
+    def without_rooms(self, ids) -> TopoGraph:
+        """A copy of the graph without the room boxes ``ids`` and the doors that touch them."""
+        drop = {int(k) for k in ids}
+        g = copy.deepcopy(self)
+        g.rooms = {k: r for k, r in g.rooms.items() if k not in drop}
+        g.doors = {k: d for k, d in g.doors.items() if not drop.intersection(d.rooms)}
+        g.same_room = {e for e in g.same_room if not drop.intersection(e)}
+        return g
 
     # --- rendering -------------------------------------------------------------------------------------
     def free_mask(self, shape=None, open_doors_only: bool = True) -> np.ndarray:

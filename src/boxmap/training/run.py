@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
+from boxmap.explore.settings import conf_settings
 from boxmap.mapping.predictors import ModelPredictor
 from boxmap.model.safe_load import unsafe_allowed
 from boxmap.model.weights import Predictor
@@ -113,22 +114,27 @@ def fit(trainer: pl.Trainer, module, datamodule, ckpt: str | None) -> None:
 
 def exploration_table(module, tcfg, out: Path) -> str:
     """A short exploration evaluation (:func:`boxmap.explore.batch.evaluate_plans`) with ``module``'s net
-    on ``tcfg`` (``explore_table`` of the config: ``n_plans``, ``n_rooms``, ``n_starts``, ``strategies``);
-    returns its Table-I markdown."""
+    on ``tcfg`` (``explore_table`` of the config: ``n_plans``, ``n_rooms``, ``n_starts``, ``strategies``,
+    ``mode`` of the graph strategies), every strategy with its ``conf/strategy`` settings as
+    ``python -m boxmap.evaluate`` runs it; returns its Table-I markdown."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # batch-1 inference: more threads only contend
     try:
         net = copy.deepcopy(module.net).cpu().eval()
         predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px))
         plans = load_plans(None, int(tcfg.n_plans), int(tcfg.n_rooms))
+        mode = str(tcfg.get("mode", "grid"))
+        strategies = list(tcfg.strategies)
         evaluate_plans(
             plans,
-            list(tcfg.strategies),
+            strategies,
             int(tcfg.n_starts),
             predictor,
             out=out,
+            strategy_kwargs={s: conf_settings(s, mode=mode) for s in strategies},
             progress=True,
             figures=True,
+            mode=mode,
         )
     finally:
         torch.set_num_threads(threads)

@@ -39,7 +39,8 @@ whole accumulated map (``final_refine``, :meth:`boxmap.mapping.topo.TopoGraph.co
 Which map each of these steps reads is the strategy's ``mode`` (:mod:`.views`): the accumulated map
 everywhere (``"grid"``, what is written above), or M̂_topo ⊕ M_laser for everything but A* (``"paper"``:
 refinement on the scan's crop, door check on the rendered Ĝ_{t-1} with the scan over it, visited by a
-measurement inside (or exact), no open frontiers, the graph as it stands as the final map), or for A* too
+measurement inside (or exact), no open frontiers, the graph as the final map less the rooms sealed off at
+the stop, ``drop_unreachable``), or for A* too
 (``"compact"``: the goal's path is planned on the rendering of Ĝ_t with the scan over it and handed to the
 episode as :attr:`~boxmap.explore.episode.Decision.path`). Hybrid's network input is the accumulated map in
 every mode; its mode sets the rest.
@@ -53,6 +54,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import ndimage
 
 from boxmap.explore.episode import BEYOND_HOME_CANVAS_M2, Decision, EpisodeState
 from boxmap.explore.strategies.frontier_memory import FrontierMemory, scan_range_frontiers
@@ -60,6 +62,7 @@ from boxmap.explore.strategies.graph_frontiers import finishing_frontier, neares
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
 from boxmap.explore.strategies.views import CHECK_VIEWS, MODES, DecisionViews, decision_views, update_views
+from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.mapping.inputs import network_input
 from boxmap.mapping.nav import build_nav
 from boxmap.mapping.predictors import OraclePredictor
@@ -126,6 +129,12 @@ class TopoStrategy:
     doors. False: the graph as the last crop prediction left it."""
     final_kwargs: dict = field(default_factory=dict)
     """Keywords of :meth:`~boxmap.mapping.topo.TopoGraph.consolidated` (e.g. ``max_boxes``, ``coverage``)."""
+    drop_unreachable: bool = True
+    """``paper`` mode: when the episode stops because the rooms left cannot be reached (no cell in
+    them, no door towards them, no frontier near them on A*'s map), their unvisited boxes that measured walls
+    seal off from the robot (no path on A*'s map even with every unknown cell free) leave the final map: a
+    hypothesis the measurements rule out, such as a room beyond the outer wall. Not in ``compact`` mode,
+    where A*'s map is the rendered graph and its walls are the graph's own hypotheses."""
     memory: str = "graph"
     """``"grid"``: the strategy keeps the accumulated map whatever its mode (Hybrid's network input), and M1
     counts it."""
@@ -167,6 +176,7 @@ class TopoStrategy:
                 raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
         self._pred = None
         self._memory = FrontierMemory()
+        self._unreachable: list[int] = []  # box ids of the rooms the last decision found out of reach
 
     # --- episode hooks ---------------------------------------------------------------------------------
     @property
@@ -201,6 +211,7 @@ class TopoStrategy:
         self._grid_bytes = int(spec.shape[0] * spec.shape[1])
         self._grid = None
         self._memory = FrontierMemory()
+        self._unreachable = []
         # sealed from the plan: the map's canvas says how large the world is, not its free space
         canvas = float(spec.shape[0] * spec.shape[1]) * self._resolution ** 2
         self._remembers = self.frontier_memory is True or (self.frontier_memory == "beyond_home"
@@ -220,9 +231,12 @@ class TopoStrategy:
 
     def final_graph(self) -> TopoGraph:
         """Ĝ^topo at the end of the episode: in ``grid`` mode consolidated on the accumulated map with
-        ``final_refine``; else the graph as it stands."""
+        ``final_refine``; in ``paper`` mode without the rooms sealed off at the stop
+        (``drop_unreachable``); else the graph as it stands."""
         if self.mode == "grid" and self.final_refine and self._grid is not None:
             return self.topo.consolidated(self._grid, **self.final_kwargs)
+        if self.mode == "paper" and self.drop_unreachable and self._unreachable:
+            return self.topo.without_rooms(self._unreachable)
         return self.topo
 
     def map_estimate(self) -> np.ndarray:
@@ -247,6 +261,7 @@ class TopoStrategy:
     def decide(self, state: EpisodeState) -> Decision:
         """Steps 1-5 of the module docstring, on the maps of :mod:`.views` for ``mode``."""
         pose = state.robot.cell
+        self._unreachable = []
         prev_render = self.topo.render() if self.input_mode == "graph" or self.mode != "grid" else None
         inputs = self.model_input(state, prev_render)
         refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
@@ -295,7 +310,7 @@ class TopoStrategy:
         targets = {g: nav.group_target(g, rooms.left[g]) for g in cand}
         past = np.array(state.visited, dtype=float).reshape(-1, 2)
         visited_groups = {g for g in range(len(nav.groups)) if rooms.visited[g]}
-        unreachable = False
+        unreachable: list[int] = []
         reach_cost = room_reach_costs(cand, rooms.boxes, costs)
         tour_f = self._tour_frontier(state, views.frontiers, costs, past,
                                      [b for g in cand for b in rooms.boxes[g]]) \
@@ -318,10 +333,26 @@ class TopoStrategy:
             if goal.kind == "measured":  # only places already measured from: one more changes nothing
                 self._log.abandoned.extend(rooms.boxes[g])
             else:
-                unreachable = True
+                unreachable.extend(rooms.left[g])
             cand.remove(g)
-        return self._finish(state, views,
-                            Decision(None, "unreachable" if unreachable else "exhausted", info=info))
+        reason = "unreachable" if unreachable else "exhausted"
+        stop = self._finish(state, views, Decision(None, reason, info=info))
+        if stop.goal is None and unreachable and self.drop_unreachable and self.mode == "paper":
+            self._unreachable = self._sealed_off(state, views.plan, unreachable)
+        return stop
+
+    def _sealed_off(self, state: EpisodeState, plan_map: np.ndarray | None, ids: list[int]) -> list[int]:
+        """The room boxes of ``ids`` the robot could not reach on A*'s map (``plan_map``; None: the
+        accumulated map) even if every unknown cell were free: sealed off by measured walls, not only
+        unseen."""
+        grid = state.map.grid if plan_map is None else plan_map
+        pose = state.robot.cell
+        open_ = traversable_mask(grid, unknown_traversable=True, inflation_px=state.inflation_px,
+                                 release_rc=(pose,))
+        open_[pose] = True
+        labels, _ = ndimage.label(open_)
+        reach = labels == labels[pose]
+        return [k for k in ids if not reach[box_cells(self.topo.rooms[k].box, grid.shape)].any()]
 
     def _go(self, goal: Goal, g: int, box: int, nav, targets: dict, rooms: RoomsLeft, info: dict,
             path: np.ndarray | None = None) -> Decision:
