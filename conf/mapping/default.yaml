@@ -5,6 +5,7 @@ iou_match: 0.5                 # a new room box matches a stored one (and duplic
 nms_iomin: 0.95                # ... or when one lies inside the other for this share of the smaller
 snap_px: 4                     # room edges snap onto an observed wall within this distance ...
 snap_min_share: 0.5            # ... when this share of the edge's side shows it
+snap_min_seen: null            # ... or of the cells seen beyond it, once this share is wall (null: off)
 split_share: 0.0               # cut boxes along observed walls crossing this share of them (0: off)
 door_iou_match: 0.3            # a new door matches a stored one at this IoU
 forget_visible: 0.9            # an unmatched stored box this much inside the crop is dropped

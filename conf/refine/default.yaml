@@ -7,6 +7,8 @@ mend: true                 # mend wall gaps before finding closed rooms
 snap_px: 4                 # snap_box: each edge moves at most this far onto a wall ...
 min_share: 0.5             # ... when this share of the edge's side shows it ...
 min_side: 2.0              # ... unless the box would get thinner than this (pixels)
+min_seen: 0.1              # ... the share of the cells seen beyond the edge, once this share of the edge is wall
+                           # (null: the share of the whole edge)
 max_door_shift: 6          # snap_doors: a network door this near a measured opening is that door
 door_side: [3, 12]         # length range of a measured opening (pixels)
 max_wall: 3                # thickest wall an opening is found in (pixels)

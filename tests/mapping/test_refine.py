@@ -233,3 +233,32 @@ def test_closed_rooms_sees_a_room_whose_wall_was_grazed():
     assert len(closed_rooms(g, mend=False)) < whole
     got = closed_rooms(g) - 1
     assert len(got) == whole and (iou(got, world.room_boxes).max(axis=1) > 0.999).all()
+
+
+def _corridor_with_dotted_wall(continues_right: bool = False) -> np.ndarray:
+    """Free rows 4..15 over columns 4..59; row 16 a wall swept at a grazing angle (every fourth cell hit,
+    the rest unknown); with ``continues_right`` the free space goes on below row 16 from column 40."""
+    from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
+
+    g = np.full((40, 64), UNKNOWN, np.uint8)
+    g[4:16, 4:60] = FREE
+    g[16, 4:60:4] = OCCUPIED
+    if continues_right:
+        g[16:24, 40:60] = FREE
+    return g
+
+
+def test_a_dotted_wall_stops_the_edge_only_when_seen_cells_count():
+    g = _corridor_with_dotted_wall()
+    box = np.array([4.0, 4.0, 60.0, 18.5])  # the bottom edge 2.5 px below the wall
+    # a quarter of the edge is wall: under min_share of the whole edge
+    assert snap_box(box, g, min_seen=None)[3] == pytest.approx(18.5)
+    assert snap_box(box, g, min_seen=0.1)[3] == pytest.approx(16.0)  # every seen cell beyond is wall
+    assert snap_box(box, g, min_seen=0.3)[3] == pytest.approx(18.5)  # too few hits for min_seen
+
+
+def test_seen_free_space_beyond_the_edge_keeps_it_where_it_is():
+    g = _corridor_with_dotted_wall(continues_right=True)
+    box = np.array([4.0, 4.0, 60.0, 18.5])
+    # beyond row 15: 9 wall hits and 20 free cells seen: the room goes on there, under min_share
+    assert snap_box(box, g, min_seen=0.1)[3] == pytest.approx(18.5)

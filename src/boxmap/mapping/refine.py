@@ -100,7 +100,7 @@ def refine_prediction(
     measured = np.asarray(measured)
     if measured.ndim != 2 or measured.shape[0] != measured.shape[1]:
         raise ValueError(f"measured map must be a square [S, S] crop, got {measured.shape}")
-    room_kw = {k: kw[k] for k in ("snap_px", "min_share", "min_side") if k in kw}
+    room_kw = {k: kw[k] for k in ("snap_px", "min_share", "min_side", "min_seen") if k in kw}
     door_kw = {
         k: kw[k]
         for k in ("max_door_shift", "door_side", "max_wall", "min_known", "keep_unmeasured")

@@ -9,7 +9,8 @@ from boxmap.world.grid import FREE, OCCUPIED
 
 
 def snap_box(
-    box, grid: np.ndarray, snap_px: int = 4, min_share: float = 0.5, min_side: float = 2.0
+    box, grid: np.ndarray, snap_px: int = 4, min_share: float = 0.5, min_side: float = 2.0,
+    min_seen: float | None = 0.1,
 ) -> np.ndarray:
     """``box`` (pixels ``(x0, y0, x1, y1)``) with each edge moved by at most ``snap_px`` onto a wall of
     ``grid`` (occupancy codes).
@@ -18,6 +19,10 @@ def snap_box(
     out) whose cell ``k - 1`` is OCCUPIED and cell ``k`` FREE; the best boundary within ``snap_px`` wins
     when its score reaches ``min_share`` (the nearest among equals), else the edge stays. The other edges
     likewise. A box that would get thinner than ``min_side`` stays as it was.
+
+    With ``min_seen`` the score counts only the rows whose cell ``k - 1`` was measured (OCCUPIED or FREE)
+    beside a FREE cell ``k``, once at least ``min_seen`` of all rows show the wall: a wall the laser swept
+    at a grazing angle is a dotted line, a few cells hit and the rest unknown, and it still bounds the room.
     """
     g = np.asarray(grid)
     h, w = g.shape
@@ -37,7 +42,12 @@ def snap_box(
             wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
             if not (0 <= wall < lim and 0 <= inner < lim):
                 continue
-            sc = np.count_nonzero(o[:, wall] & f[:, inner]) / (hi - lo)
+            hits = np.count_nonzero(o[:, wall] & f[:, inner])
+            if min_seen is None:
+                sc = hits / (hi - lo)
+            else:  # the share among the cells seen beyond free ones, once min_seen of the edge is wall
+                seen = np.count_nonzero((o[:, wall] | f[:, wall]) & f[:, inner])
+                sc = hits / seen if seen and hits >= min_seen * (hi - lo) else 0.0
             if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
                 top, score = k, sc
         return top

@@ -105,6 +105,9 @@ class TopoGraph:
     nms_iomin: float = 0.95
     snap_px: int = 4
     snap_min_share: float = 0.5
+    snap_min_seen: float | None = None
+    """:func:`~boxmap.mapping.snapping.snap_box`'s ``min_seen`` for the update's snapping (None: the share
+    of the whole edge)."""
     split_share: float = 0.0
     """Cut boxes along observed walls crossing them (e.g. 0.6); 0 (the default) disables it."""
     door_iou_match: float = 0.3
@@ -202,7 +205,8 @@ class TopoGraph:
         where the cells just outside are OCCUPIED and those just inside FREE along at least
         ``snap_min_share`` of its side (:func:`boxmap.mapping.snapping.snap_box`, shared with crop
         refinement)."""
-        return snap_box(box, check_map, self.snap_px, self.snap_min_share, self.min_side_px)
+        return snap_box(box, check_map, self.snap_px, self.snap_min_share, self.min_side_px,
+                        self.snap_min_seen)
 
     def contradicted(self, box, check_map: np.ndarray) -> bool:
         """Whether the known cells of ``box`` on ``check_map`` are mostly OCCUPIED (step 1)."""
