@@ -1,6 +1,6 @@
 # BoxMap training: `python -m boxmap.train [group=option ...] [key=value ...]`
 # Groups: model (small|paper), loss (matched|paper|hybrid), data (stream), trainer (cpu|gpu|ddp|ddp_cpu),
-# logger (tensorboard|none), callbacks (default), experiment (smoke|pretrain|paper|finetune),
+# logger (tensorboard|none), callbacks (default), experiment (smoke|pretrain|paper|finetune|main),
 # hparams_search (boxmap_optuna).
 defaults:
   - _self_
