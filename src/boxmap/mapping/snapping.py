@@ -45,9 +45,10 @@ def snap_box(
             hits = np.count_nonzero(o[:, wall] & f[:, inner])
             if min_seen is None:
                 sc = hits / (hi - lo)
+            elif hits == 0 or hits < min_seen * (hi - lo):
+                sc = 0.0
             else:  # the share among the cells seen beyond free ones, once min_seen of the edge is wall
-                seen = np.count_nonzero((o[:, wall] | f[:, wall]) & f[:, inner])
-                sc = hits / seen if seen and hits >= min_seen * (hi - lo) else 0.0
+                sc = hits / np.count_nonzero((o[:, wall] | f[:, wall]) & f[:, inner])
             if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
                 top, score = k, sc
         return top
