@@ -94,7 +94,7 @@ def refine_prediction(
     **kw,
 ) -> CropPrediction:
     """``pred`` refined on the measured crop ``[S, S]`` (occupancy codes): steps 1-5 of the module
-    docstring. Keywords go to :func:`snap_box` (``snap_px``, ``min_share``, ``min_side``) and
+    docstring. Keywords go to :func:`snap_box` (``snap_px``, ``min_share``, ``min_side``, ``min_seen``) and
     :func:`snap_doors` (``max_door_shift``, ``door_side``, ``max_wall``, ``min_known``,
     ``keep_unmeasured``)."""
     measured = np.asarray(measured)

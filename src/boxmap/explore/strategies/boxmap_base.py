@@ -54,7 +54,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from boxmap.explore.episode import BEYOND_HOME_CANVAS_M2, Decision, EpisodeState
 from boxmap.explore.strategies.frontier_memory import FrontierMemory, scan_range_frontiers
@@ -235,7 +234,7 @@ class TopoStrategy:
         (``drop_unreachable``); else the graph as it stands."""
         if self.mode == "grid" and self.final_refine and self._grid is not None:
             return self.topo.consolidated(self._grid, **self.final_kwargs)
-        if self.mode == "paper" and self.drop_unreachable and self._unreachable:
+        if self._unreachable:  # only ever set in paper mode with drop_unreachable (_visit_next)
             return self.topo.without_rooms(self._unreachable)
         return self.topo
 
@@ -350,8 +349,7 @@ class TopoStrategy:
         open_ = traversable_mask(grid, unknown_traversable=True, inflation_px=state.inflation_px,
                                  release_rc=(pose,))
         open_[pose] = True
-        labels, _ = ndimage.label(open_)
-        reach = labels == labels[pose]
+        reach = np.isfinite(dijkstra_costs(open_, pose))  # A*'s own moves
         return [k for k in ids if not reach[box_cells(self.topo.rooms[k].box, grid.shape)].any()]
 
     def _go(self, goal: Goal, g: int, box: int, nav, targets: dict, rooms: RoomsLeft, info: dict,
