@@ -61,6 +61,15 @@ class Frontier:
     goal: tuple[int, int]
     size: int
 
+    @classmethod
+    def of_cells(cls, cells) -> "Frontier":
+        """The segment of ``cells`` (``[K, 2]``, K >= 1, row-major order), its centroid and goal."""
+        cells = np.asarray(cells).astype(np.int64).reshape(-1, 2)
+        centroid = cells.mean(axis=0)
+        g = cells[int(np.argmin(((cells - centroid) ** 2).sum(axis=1)))]
+        return cls(cells=cells, centroid=(float(centroid[0]), float(centroid[1])), goal=(int(g[0]), int(g[1])),
+                   size=int(len(cells)))
+
 
 def frontier_cells(occupancy) -> np.ndarray:
     """``bool [H, W]``: ``FREE`` cells with at least one ``UNKNOWN`` 4-neighbour."""
@@ -99,18 +108,7 @@ def find_frontiers(occupancy, min_size: int = 3, connectivity: int = 8) -> list[
         if size < min_size:
             continue
         a, b = bounds[k - 1], bounds[k]
-        cells = np.stack([rows[a:b], cols[a:b]], axis=1).astype(np.int64)
-        centroid = cells.mean(axis=0)
-        d2 = ((cells - centroid) ** 2).sum(axis=1)
-        g = cells[int(np.argmin(d2))]
-        out.append(
-            Frontier(
-                cells=cells,
-                centroid=(float(centroid[0]), float(centroid[1])),
-                goal=(int(g[0]), int(g[1])),
-                size=size,
-            )
-        )
+        out.append(Frontier.of_cells(np.stack([rows[a:b], cols[a:b]], axis=1)))
     return out
 
 

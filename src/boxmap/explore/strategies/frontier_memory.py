@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.pathing import find_frontiers, frontier_cells
+from boxmap.pathing import Frontier, find_frontiers, frontier_cells
 from boxmap.world.grid import UNKNOWN
 
 
@@ -62,12 +62,14 @@ class FrontierMemory:
 
 def scan_range_frontiers(local: np.ndarray, pose_rc, range_px: float, min_size: int,
                          margin: float = 3.0) -> list:
-    """The frontiers of the scan's own map ``local`` where its beams ran out of range (a cell within
-    ``margin`` of ``range_px`` from the pose): the free space goes on there, whatever a box says."""
+    """The frontiers of the scan's own map ``local`` where its beams ran out of range, cut to their cells
+    within ``margin`` of ``range_px`` from the pose (at least ``min_size`` of them): the free space goes on
+    there, whatever a box says. The rest of such a segment is the side of a beam's shadow, often nearer,
+    where a box may well explain it."""
     p = np.asarray(pose_rc, dtype=np.float64)
     out = []
     for f in find_frontiers(local, min_size=min_size):
-        d = np.hypot(*(f.cells.astype(np.float64) - p).T)
-        if (d >= range_px - margin).any():
-            out.append(f)
+        far = np.hypot(*(f.cells.astype(np.float64) - p).T) >= range_px - margin
+        if far.sum() >= min_size:
+            out.append(f if far.all() else Frontier.of_cells(f.cells[far]))
     return out

@@ -53,22 +53,26 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     def inside(uv, b: np.ndarray) -> np.ndarray:
         return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
 
-    def measured_in(k: np.ndarray) -> bool:
-        """Whether a pose lies in one of the boxes ``k`` that the laser spans from anywhere inside."""
-        if range_px is not None and len(k):
-            k = k[np.hypot(boxes[k, 2] - boxes[k, 0], boxes[k, 3] - boxes[k, 1]) <= range_px]
+    def measured_in(k: np.ndarray, f) -> bool:
+        """Whether a pose lies in one of the boxes ``k`` and the laser reached all of ``f`` from it: the
+        box is spanned from anywhere inside, or ``f`` lies within range of that pose."""
         if not len(far) or not len(k):
             return False
         b = boxes[k]
         u, v = far[:, 1:2].T + 0.5, far[:, 0:1].T + 0.5
-        return bool(((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any())
+        pose_in = (b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])  # [K, P]
+        if range_px is None:
+            return bool(pose_in.any())
+        spanned = np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) <= range_px
+        d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - far[None]).transpose(2, 0, 1)).max(axis=0)
+        return bool((pose_in & (spanned[:, None] | (d <= range_px - 3.0)[None])).any())
 
     def hidden(f, seen_now: bool = True) -> bool:
         uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
         if inside(uv, pending).any():
             return True
         if not seen_now:
-            return measured_in(np.nonzero(inside(uv, boxes))[0]) and not _out_of_range(f, far, range_px)
+            return measured_in(np.nonzero(inside(uv, boxes))[0], f) and not _out_of_range(f, far, range_px)
         if (exact & inside(uv, boxes)).any():
             return True
         if _out_of_range(f, far, range_px):

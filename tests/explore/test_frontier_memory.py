@@ -1,0 +1,56 @@
+"""The remembered frontiers of the paper protocol (:mod:`boxmap.explore.strategies.frontier_memory`): which
+ones a room box explains, and which cells of a scan's frontier count as 'the laser ran out of range'."""
+
+import numpy as np
+
+from boxmap.explore.strategies.frontier_memory import scan_range_frontiers
+from boxmap.explore.strategies.graph_frontiers import open_frontiers
+from boxmap.mapping.topo import TopoGraph
+from boxmap.pathing import Frontier, find_frontiers
+from boxmap.world.grid import FREE, UNKNOWN
+
+
+def _frontier(cells) -> Frontier:
+    return Frontier.of_cells(np.array(cells))
+
+
+def test_of_cells_matches_what_find_frontiers_builds():
+    grid = np.full((30, 30), UNKNOWN, np.uint8)
+    grid[5:20, 4:25] = FREE
+    for f in find_frontiers(grid, min_size=1):
+        g = Frontier.of_cells(f.cells)
+        assert g.goal == f.goal and g.size == f.size and np.allclose(g.centroid, f.centroid)
+        assert tuple(g.goal) in {tuple(c) for c in f.cells.tolist()}
+
+
+def test_a_remembered_frontier_in_a_box_measured_near_it_is_explained_even_in_a_long_box():
+    topo = TopoGraph((100, 120))
+    topo.add_room([10, 10, 100, 40])  # 90 x 30 px: its diagonal (94.9) beyond a 60 px laser
+    grid = np.full((100, 120), FREE, np.uint8)  # nothing open on the current view
+    near = _frontier([[20, 30 + i] for i in range(6)])  # 10-25 px from the pose, inside the box
+    far = _frontier([[20, 95 + i] for i in range(3)])  # 75+ px from the pose: the laser never got there
+
+    def left(pose):
+        fs = open_frontiers(topo, grid, min_size=3, edge_px=0.0, known_share=0.95, poses=[pose],
+                            range_px=60.0, extra=[near, far])
+        return sorted(int(f.goal[1]) for f in fs)
+
+    assert left((25, 20)) == [96]  # measured from inside: the near one was in reach and seen, not the far one
+    assert left((60, 20)) == [int(near.goal[1]), 96]  # a pose outside the box explains neither
+
+
+def test_scan_range_frontiers_keep_only_the_cells_where_the_laser_ran_out():
+    local = np.full((120, 120), UNKNOWN, np.uint8)
+    pose = (60, 20)
+    rr, cc = np.mgrid[:120, :120]
+    d = np.hypot(rr - pose[0], cc - pose[1])
+    local[(d <= 50) & (np.abs(rr - pose[0]) <= 8)] = FREE  # a corridor running on out of a 50 px range
+    fs = scan_range_frontiers(local, pose, 50.0, min_size=3)
+    assert len(fs) == 1
+    f = fs[0]
+    dist = np.hypot(*(f.cells - np.array(pose)).T)
+    assert (dist >= 47.0).all()  # only the arc at the range, not the corridor's sides
+    assert np.hypot(*(np.array(f.goal) - np.array(pose))) >= 47.0
+    assert f.size >= 10  # the corridor's width
+    local[(d > 30)] = UNKNOWN  # seen only 30 px far: nothing ran out of a 50 px laser
+    assert scan_range_frontiers(local, pose, 50.0, min_size=3) == []
