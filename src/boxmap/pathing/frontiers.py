@@ -62,13 +62,13 @@ class Frontier:
     size: int
 
     @classmethod
-    def of_cells(cls, cells) -> "Frontier":
+    def of_cells(cls, cells) -> Frontier:
         """The segment of ``cells`` (``[K, 2]``, K >= 1, row-major order), its centroid and goal."""
         cells = np.asarray(cells).astype(np.int64).reshape(-1, 2)
         centroid = cells.mean(axis=0)
         g = cells[int(np.argmin(((cells - centroid) ** 2).sum(axis=1)))]
-        return cls(cells=cells, centroid=(float(centroid[0]), float(centroid[1])), goal=(int(g[0]), int(g[1])),
-                   size=int(len(cells)))
+        return cls(cells=cells, centroid=(float(centroid[0]), float(centroid[1])),
+                   goal=(int(g[0]), int(g[1])), size=int(len(cells)))
 
 
 def frontier_cells(occupancy) -> np.ndarray:
