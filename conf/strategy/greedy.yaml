@@ -29,5 +29,5 @@ check_view: merged         # paper/compact door check: merged (rendered graph + 
 refine_view: merged        # paper/compact refinement on the crop of: merged (rendered graph + scan) | scan
 local_frontiers: true      # paper/compact: a room's frontier fallback on the rendered graph + scan
 graph_frontiers: true      # paper/compact: frontiers of the rendered graph + scan (false: the paper's stop)
-frontier_memory: beyond_home  # paper/compact: keep open frontiers seen earlier until explained
+frontier_memory: true      # paper/compact: keep open frontiers seen earlier until explained
                            # (true | false | beyond_home: in worlds larger than a home only)

@@ -153,7 +153,7 @@ class TopoStrategy:
     graph_frontiers: bool = True
     """``paper``/``compact``: the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (free
     space of the scan that no room of the graph explains); False: none, the paper's stop rule."""
-    frontier_memory: bool | str = "beyond_home"
+    frontier_memory: bool | str = True
     """``paper``/``compact`` with ``graph_frontiers``: open frontiers seen earlier are kept until a later
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
     (M1 counts their cells). ``"beyond_home"``: only on maps whose canvas exceeds
@@ -372,12 +372,11 @@ class TopoStrategy:
         if not self.finish_frontiers or views.frontiers is None:
             return stop
         frontiers = self.open_frontiers(views.frontiers, (), state.visited, self._range_px(state))
-        lam, revisit = self.finish_lam, self.revisit_px
-        if self.mode != "compact":  # the gain on the frontiers' own map; A* reach on the accumulated one
-            return finishing_frontier(state, frontiers, stop, lam, revisit, views.frontiers)
-        mask, costs = self._reach(state, views.plan)
-        d = finishing_frontier(state, frontiers, stop, lam, revisit, views.frontiers, costs)
-        if d.goal is not None:
+        if not frontiers:
+            return stop
+        mask, costs = self._reach(state, views.plan)  # A*'s map of the mode; the gain on the frontiers' own
+        d = finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px, views.frontiers, costs)
+        if self.mode == "compact" and d.goal is not None:
             d.path = astar_mask(mask, state.robot.cell, d.goal).cells
         return d
 
