@@ -4,8 +4,10 @@
 import csv
 import json
 
+import numpy as np
+
 from boxmap.configs import compose
-from boxmap.evaluation.pareto import draw_pareto, sweep_runs
+from boxmap.evaluation.pareto import SERIES_LABELS, _label_offsets, draw_pareto, sweep_runs
 from boxmap.evaluation.run import evaluate
 from boxmap.explore.summary import row_label, summarize, table_markdown
 
@@ -70,11 +72,20 @@ def test_pareto_writes_every_predictor_and_a_two_panel_figure(tmp_path):
         assert len(fig.axes) == 2
         for ax in fig.axes:
             assert ax.get_title() and "steps" in ax.get_xlabel() and ax.get_ylabel()
-            assert {t.get_text() for t in ax.get_legend().get_texts()} == {
-                "predictor: network", "predictor: none", "predictor: oracle"}
+        assert len(fig.legends) == 1  # one legend for both panels, naming every series
+        assert {t.get_text() for t in fig.legends[0].get_texts()} == set(SERIES_LABELS.values())
+        thr = {t.get_text() for t in fig.axes[0].texts}
+        assert thr == {"thr 0.5", "thr 0.9"}  # the network's points carry their threshold
     finally:
         plt.close(fig)
 
 
 def test_the_sweep_runs_the_network_per_threshold_and_the_others_once():
     assert sweep_runs([0.3, 0.7]) == [("network", 0.3), ("network", 0.7), ("none", None), ("oracle", None)]
+
+
+def test_threshold_labels_of_close_points_point_apart():
+    offs = _label_offsets([130.0, 131.0, 132.0], [0.95, 0.96, 0.95])
+    assert offs[0][0] < 0 < offs[2][0]  # the leftmost label goes left, the rightmost right
+    assert offs[1][1] > 0  # the top one up
+    assert all(abs(np.hypot(*o) - 9.0) < 1e-9 for o in offs)

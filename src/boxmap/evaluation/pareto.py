@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from boxmap.explore.batch import evaluate_plans, make_predictor
@@ -61,10 +62,31 @@ def pareto_sweep(plans, n_starts: int, out, thresholds=PARETO_THRESHOLDS, weight
     return points
 
 
+SERIES_LABELS = {"network": "network, at existence thresholds (thr)", "none": "no network boxes",
+                 "oracle": "ground-truth boxes"}
+"""The legend's name of each predictor's series."""
+
+LEGEND_RECT = (0.0, 0.06, 1.0, 1.0)
+"""What :func:`draw_pareto`'s panels fill of the figure; the legend takes the strip below."""
+
+
+def _label_offsets(xs, ys, dist: float = 9.0) -> list[tuple[float, float]]:
+    """Offsets (points) that put each label away from the middle of its series (axes scaled to the
+    series' spread), so the labels of close points part instead of overlapping."""
+    x, y = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    u = (x - x.mean()) / (np.ptp(x) or 1.0)
+    v = (y - y.mean()) / (np.ptp(y) or 1.0)
+    out = []
+    for a, b in zip(u, v, strict=True):
+        n = float(np.hypot(a, b))
+        out.append((dist, dist) if n < 1e-9 else (dist * a / n, dist * b / n))
+    return out
+
+
 def pareto_figure(points: dict[str, list[dict]], out, mode: str = "grid") -> Path:
     """Write ``pareto.png`` (:func:`draw_pareto`); returns its path."""
     fig, plt = draw_pareto(points, mode)
-    return save_figure(fig, plt, out)
+    return save_figure(fig, plt, out, rect=LEGEND_RECT)
 
 
 def draw_pareto(points: dict[str, list[dict]], mode: str = "grid"):
@@ -82,14 +104,19 @@ def draw_pareto(points: dict[str, list[dict]], mode: str = "grid"):
                 continue
             color, fmt = STYLE.get(name, ("black", "o"))
             xs, ys = [p["steps"] for p in pts], [p[key] for p in pts]
-            ax.plot(xs, ys, fmt, color=color, ms=9 if fmt == "*" else 6, label=f"predictor: {name}")
-            for k, (p, x, y) in enumerate(zip(pts, xs, ys, strict=True)):
-                if p["knob"] is not None:  # labels above and below in turn: neighbours do not overlap
-                    ax.annotate(f"{p['knob'][:3]} {p['value']:g}", (x, y), textcoords="offset points",
-                                xytext=(4, 6 if k % 2 == 0 else -11), fontsize=7, color=color)
+            ax.plot(xs, ys, fmt, color=color, ms=9 if fmt == "*" else 6,
+                    label=SERIES_LABELS.get(name, f"predictor: {name}"))
+            for p, (dx, dy) in zip(pts, _label_offsets(xs, ys), strict=True):
+                if p["knob"] is not None:
+                    ax.annotate(f"{p['knob'][:3]} {p['value']:g}", (p["steps"], p[key]),
+                                textcoords="offset points", xytext=(dx, dy), fontsize=7, color=color,
+                                ha="left" if dx >= 0 else "right", va="bottom" if dy >= 0 else "top")
         ax.set_xlabel("steps (cells traversed, mean per episode)")
         ax.set_ylabel(ylabel)
         ax.set_title(f"{title}, BoxMap Greedy ({mode})", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
+        ax.margins(x=0.08, y=0.08)
+    handles, labels = axes[0].get_legend_handles_labels()
+    # below the panels (LEGEND_RECT leaves the room), where it hides no point
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=max(len(labels), 1), frameon=False)
     return fig, plt

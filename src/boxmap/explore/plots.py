@@ -69,9 +69,10 @@ def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> 
     return save_figure(fig, plt, out)
 
 
-def save_figure(fig, plt, out: str | Path) -> Path:
-    """Lay ``fig`` out, write it to ``out`` (folders made), close it; returns the path."""
-    fig.tight_layout()
+def save_figure(fig, plt, out: str | Path, rect=(0.0, 0.0, 1.0, 1.0)) -> Path:
+    """Lay ``fig`` out within ``rect`` (figure fraction: left, bottom, right, top; room left outside it for
+    a figure legend), write it to ``out`` (folders made), close it; returns the path."""
+    fig.tight_layout(rect=rect)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)

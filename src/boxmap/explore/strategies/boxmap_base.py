@@ -375,7 +375,8 @@ class TopoStrategy:
         if not frontiers:
             return stop
         mask, costs = self._reach(state, views.plan)  # A*'s map of the mode; the gain on the frontiers' own
-        d = finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px, views.frontiers, costs)
+        d = finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px, views.frontiers,
+                               costs)
         if self.mode == "compact" and d.goal is not None:
             d.path = astar_mask(mask, state.robot.cell, d.goal).cells
         return d
