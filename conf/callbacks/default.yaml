@@ -1,5 +1,5 @@
 model_checkpoint:
-  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  _target_: boxmap.training.checkpointing.StepCheckpoint  # Lightning's, and the last step of every fit
   dirpath: ${paths.ckpt_dir}
   filename: "step{step:06d}"
   auto_insert_metric_name: false

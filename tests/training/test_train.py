@@ -75,6 +75,17 @@ def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path, train_cfg):
     assert m3["global_step"] == 8
 
 
+def test_a_fit_ending_between_periodic_checkpoints_saves_its_last_step(tmp_path, train_cfg):
+    over = ["experiment=smoke", "trainer.max_steps=5", "trainer.val_check_interval=5", "logger=none",
+            "callbacks.model_checkpoint.every_n_train_steps=2", "callbacks.exploration_eval=null"]
+    assert train(train_cfg(*over))["global_step"] == 5
+    ckpts = tmp_path / "train" / "smoke" / "checkpoints"
+    assert torch.load(ckpts / "last.ckpt", map_location="cpu", weights_only=False)["global_step"] == 5
+    assert sorted(p.name for p in ckpts.glob("step*.ckpt")) == [
+        "step000002.ckpt", "step000004.ckpt", "step000005.ckpt"]
+    assert train(train_cfg(*over[:1], "trainer.max_steps=7", *over[2:], "ckpt_path=last"))["global_step"] == 7
+
+
 def test_missing_checkpoint_is_a_clear_error(tmp_path, train_cfg):
     with pytest.raises(BoxMapError, match="checkpoint not found"):
         train(train_cfg("experiment=smoke", "ckpt_path=last", "run_name=nothing-here"))
