@@ -12,6 +12,6 @@ trainer:
 explore_table:
   n_plans: 3
   n_rooms: 5
-  n_starts: 1
+  n_starts: 3
   strategies: [greedy, rh, frontier, oracle]
   mode: paper     # the graph strategies' mode (eval.mode): paper | compact | grid
