@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba as nb
 import numpy as np
 
 PixelBox = tuple[int, int, int, int]
@@ -39,13 +40,43 @@ def _maximal_rectangles(mask: np.ndarray, min_h: int, min_w: int):
             stack.append((start, h))
 
 
+@nb.njit(cache=True)
+def _largest_rectangle_nb(mask, min_h, min_w):  # pragma: no cover (compiled)
+    """:func:`_maximal_rectangles` folded to the first rectangle of the largest area, compiled:
+    ``(area, r0, c0, r1, c1)``, area 0 when none fits."""
+    h_, w_ = mask.shape
+    heights = np.zeros(w_ + 1, np.int64)
+    st_s = np.empty(w_ + 1, np.int64)
+    st_h = np.empty(w_ + 1, np.int64)
+    best, b0, b1, b2, b3 = 0, -1, -1, -1, -1
+    for r in range(h_):
+        top = 0
+        for c in range(w_):
+            heights[c] = heights[c] + 1 if mask[r, c] else 0
+            top = max(top, heights[c])
+        if top < min_h:
+            continue
+        n = 0
+        for c in range(w_ + 1):
+            h = heights[c]
+            start = c
+            while n > 0 and st_h[n - 1] >= h:
+                n -= 1
+                s, sh = st_s[n], st_h[n]
+                if sh >= min_h and c - s >= min_w and sh * (c - s) > best:
+                    best, b0, b1, b2, b3 = sh * (c - s), r - sh + 1, s, r + 1, c
+                start = s
+            st_s[n], st_h[n] = start, h
+            n += 1
+    return best, b0, b1, b2, b3
+
+
 def _largest_rectangle(mask: np.ndarray, min_h: int, min_w: int) -> PixelBox | None:
-    """Largest-area all-True rectangle of ``mask`` with sides of at least ``min_h`` x ``min_w`` pixels."""
-    best_area, best = 0, None
-    for area, rect in _maximal_rectangles(mask, min_h, min_w):
-        if area > best_area:
-            best_area, best = area, rect
-    return best
+    """Largest-area all-True rectangle of ``mask`` with sides of at least ``min_h`` x ``min_w`` pixels (the
+    first of :func:`_maximal_rectangles` with that area; compiled, the same rectangle)."""
+    area, r0, c0, r1, c1 = _largest_rectangle_nb(np.ascontiguousarray(mask, dtype=np.bool_), int(min_h),
+                                                 int(min_w))
+    return (int(r0), int(c0), int(r1), int(c1)) if area > 0 else None
 
 
 def _summed(mask: np.ndarray) -> np.ndarray:

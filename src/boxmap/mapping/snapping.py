@@ -3,9 +3,46 @@ outside and free space inside (crop refinement and the update of Ĝ^topo share i
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from boxmap.world.grid import FREE, OCCUPIED
+
+NO_EDGE = -(2**31)
+"""What :func:`_best_boundary` returns when no boundary reaches ``min_share``."""
+
+
+@nb.njit(cache=True)
+def _best_boundary(occ, free, edge, lo, hi, axis, outward, m, min_share, min_seen):  # pragma: no cover
+    """The boundary of :func:`snap_box`'s edge search (compiled; the rows ``lo:hi`` of a vertical edge,
+    ``axis`` 0, or the columns of a horizontal one), or :data:`NO_EDGE`; ``min_seen`` < 0: None."""
+    lim = occ.shape[1] if axis == 0 else occ.shape[0]
+    top, have, score = NO_EDGE, False, min_share
+    e = int(round(edge))
+    for k in range(e - m, e + m + 1):
+        wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
+        if not (0 <= wall < lim and 0 <= inner < lim):
+            continue
+        hits, seen = 0, 0
+        for i in range(lo, hi):
+            if axis == 0:
+                o_w, f_w, f_i = occ[i, wall], free[i, wall], free[i, inner]
+            else:
+                o_w, f_w, f_i = occ[wall, i], free[wall, i], free[inner, i]
+            if f_i:
+                if o_w:
+                    hits += 1
+                if o_w or f_w:
+                    seen += 1
+        if min_seen < 0:
+            sc = hits / (hi - lo)
+        elif hits == 0 or hits < min_seen * (hi - lo):
+            sc = 0.0
+        else:  # the share among the cells seen beyond free ones, once min_seen of the edge is wall
+            sc = hits / seen
+        if sc > score or (sc == score and have and abs(k - edge) < abs(top - edge)):
+            top, have, score = k, True, sc
+    return top
 
 
 def snap_box(
@@ -32,26 +69,12 @@ def snap_box(
     m = int(snap_px)
 
     def best(edge, lo, hi, axis, outward):
-        lim = w if axis == 0 else h
         lo, hi = max(lo, 0), min(hi, h if axis == 0 else w)
         if hi - lo < 2:
             return None
-        o, f = (occ[lo:hi, :], free[lo:hi, :]) if axis == 0 else (occ[:, lo:hi].T, free[:, lo:hi].T)
-        top, score = None, min_share
-        for k in range(int(round(edge)) - m, int(round(edge)) + m + 1):
-            wall, inner = (k - 1, k) if outward < 0 else (k, k - 1)
-            if not (0 <= wall < lim and 0 <= inner < lim):
-                continue
-            hits = np.count_nonzero(o[:, wall] & f[:, inner])
-            if min_seen is None:
-                sc = hits / (hi - lo)
-            elif hits == 0 or hits < min_seen * (hi - lo):
-                sc = 0.0
-            else:  # the share among the cells seen beyond free ones, once min_seen of the edge is wall
-                sc = hits / np.count_nonzero((o[:, wall] | f[:, wall]) & f[:, inner])
-            if sc > score or (sc == score and top is not None and abs(k - edge) < abs(top - edge)):
-                top, score = k, sc
-        return top
+        k = _best_boundary(occ, free, float(edge), lo, hi, axis, outward, m, float(min_share),
+                           -1.0 if min_seen is None else float(min_seen))
+        return None if k == NO_EDGE else k
 
     for _ in range(2):  # a second pass sees the other edges where the first put them
         for idx, axis, outward in ((0, 0, -1), (2, 0, 1), (1, 1, -1), (3, 1, 1)):
