@@ -335,7 +335,7 @@ class TopoStrategy:
                 unreachable.extend(rooms.left[g])
             cand.remove(g)
         reason = "unreachable" if unreachable else "exhausted"
-        stop = self._finish(state, views, Decision(None, reason, info=info))
+        stop = self._finish(state, views, Decision(None, reason, info=info), (mask, costs))
         if stop.goal is None and unreachable and self.drop_unreachable and self.mode == "paper":
             self._unreachable = self._sealed_off(state, views.plan, unreachable)
         return stop
@@ -365,16 +365,18 @@ class TopoStrategy:
         cands = [nav.pos[("box", targets[c][0])][::-1] for c in targets]
         return Decision(goal.cell, candidates=cands, info=info, path=path)
 
-    def _finish(self, state: EpisodeState, views: DecisionViews, stop: Decision) -> Decision:
+    def _finish(self, state: EpisodeState, views: DecisionViews, stop: Decision,
+                reach: tuple[np.ndarray, np.ndarray] | None = None) -> Decision:
         """With no room left to visit, ``finish_frontiers`` sends the robot to the best open frontier
         (:func:`.graph_frontiers.finishing_frontier`); else, or with none left (or no frontiers in this
-        mode), ``stop`` stands."""
+        mode), ``stop`` stands. ``reach``: this decision's :meth:`_reach`, when already computed."""
         if not self.finish_frontiers or views.frontiers is None:
             return stop
         frontiers = self.open_frontiers(views.frontiers, (), state.visited, self._range_px(state))
         if not frontiers:
             return stop
-        mask, costs = self._reach(state, views.plan)  # A*'s map of the mode; the gain on the frontiers' own
+        # A*'s map of the mode; the gain on the frontiers' own
+        mask, costs = reach if reach is not None else self._reach(state, views.plan)
         d = finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px, views.frontiers,
                                costs)
         if self.mode == "compact" and d.goal is not None:
