@@ -56,3 +56,18 @@ def test_room_positions_interpolate_centroid_to_entry_door(topo):
                 np.testing.assert_allclose(p, c + alpha * (box_center(t.doors[e].box) - c))
     nav = build_nav(t, robot_uv, alpha=0.5)
     assert any(e is not None for e in nav.entry_door.values())
+
+
+def test_a_path_through_a_door_of_the_robots_room_names_the_door():
+    """The robot's edge to a box beyond a door of its room stands for robot -> door -> box: the path says
+    so, so a strategy looking for the door on the way finds it."""
+    t = TopoGraph((60, 100))
+    a = t.add_room((4, 4, 48, 56))
+    b = t.add_room((50, 4, 96, 56))
+    t.add_door((47, 20, 51, 28), (a, b))
+    nav = build_nav(t, (44.5, 40.5), alpha=0.5)
+    assert nav.graph.has_edge(ROBOT, ("box", b))  # the shortcut of the extended Ĝ^nav
+    path = nav.path_from_robot(("box", b))
+    assert [n for n in path if isinstance(n, tuple) and n[0] == "door"], path
+    assert path[0] == ROBOT and path[-1] == ("box", b)
+    assert nav.nearest_door(b) is not None

@@ -53,10 +53,14 @@ class NavGraph:
         return self._dist
 
     def path_from_robot(self, node) -> list:
+        """The shortest Ĝ^nav path from the robot to ``node``; a robot -> box edge through a door of the
+        robot's room is spelled out (robot, door, box), so the door it passes is on the path."""
         try:
-            return nx.dijkstra_path(self.graph, ROBOT, node, weight="weight")
+            path = nx.dijkstra_path(self.graph, ROBOT, node, weight="weight")
         except nx.NetworkXNoPath:
             return []
+        via = self.graph.edges[path[0], path[1]].get("via") if len(path) > 1 else None
+        return path[:1] + [via] + path[1:] if via is not None else path
 
     def group_target(self, gi: int, boxes=None) -> tuple[int, float]:
         """``(box id, nav distance)`` of the box of room ``gi`` (among ``boxes``, default all) nearest to the
@@ -200,4 +204,4 @@ def _join_robot(g: nx.Graph, lay: _Layout, pos: dict) -> None:
                 if lay.group_of[r] not in lay.robot_groups:
                     w2 = w + _d(lay.dpos[k], pos[("box", r)])
                     if not g.has_edge(ROBOT, ("box", r)) or g.edges[ROBOT, ("box", r)]["weight"] > w2:
-                        g.add_edge(ROBOT, ("box", r), weight=w2)
+                        g.add_edge(ROBOT, ("box", r), weight=w2, via=("door", k))
