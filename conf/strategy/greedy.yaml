@@ -31,3 +31,4 @@ local_frontiers: true      # paper/compact: a room's frontier fallback on the re
 graph_frontiers: true      # paper/compact: frontiers of the rendered graph + scan (false: the paper's stop)
 frontier_memory: true      # paper/compact: keep open frontiers seen earlier until explained
                            # (true | false | beyond_home: in worlds larger than a home only)
+remember_hypothesised: false  # ... and the scan's frontiers inside rooms predicted, not entered yet

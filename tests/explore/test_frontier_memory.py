@@ -3,7 +3,7 @@ ones a room box explains, and which cells of a scan's frontier count as 'the las
 
 import numpy as np
 
-from boxmap.explore.strategies.frontier_memory import scan_range_frontiers
+from boxmap.explore.strategies.frontier_memory import hypothesis_frontiers, scan_range_frontiers
 from boxmap.explore.strategies.graph_frontiers import open_frontiers
 from boxmap.mapping.topo import TopoGraph
 from boxmap.pathing import Frontier, find_frontiers
@@ -54,3 +54,25 @@ def test_scan_range_frontiers_keep_only_the_cells_where_the_laser_ran_out():
     assert f.size >= 10  # the corridor's width
     local[(d > 30)] = UNKNOWN  # seen only 30 px far: nothing ran out of a 50 px laser
     assert scan_range_frontiers(local, pose, 50.0, min_size=3) == []
+
+
+def test_frontiers_only_a_predicted_room_explains_are_remembered_and_open_once_it_goes():
+    entered, predicted = [4, 4, 40, 40], [44, 4, 80, 40]
+    in_entered = _frontier([[20, 10 + i] for i in range(5)])
+    in_predicted = _frontier([[30, 50 + i] for i in range(5)])
+    outside = _frontier([[60, 10 + i] for i in range(5)])
+    poses = [(20, 20)]  # a measurement inside the first box only
+    hyp = hypothesis_frontiers([in_entered, in_predicted, outside], [entered, predicted], poses)
+    assert hyp == [in_predicted]
+    grid = np.full((100, 120), FREE, np.uint8)  # the rendered graph shows no frontier of its own
+
+    def left(rooms, unvisited):
+        topo = TopoGraph((100, 120))
+        for b in rooms:
+            topo.add_room(b)
+        fs = open_frontiers(topo, grid, min_size=3, edge_px=0.0, known_share=0.95, unvisited=unvisited,
+                            poses=poses, range_px=60.0, extra=hyp)
+        return [f for f in fs if f is in_predicted]
+
+    assert left([entered, predicted], [predicted]) == []  # hidden while the room is still to visit
+    assert left([entered], []) == [in_predicted]  # the prediction dropped the room: open again

@@ -56,7 +56,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from boxmap.explore.episode import BEYOND_HOME_CANVAS_M2, Decision, EpisodeState
-from boxmap.explore.strategies.frontier_memory import FrontierMemory, scan_range_frontiers
+from boxmap.explore.strategies.frontier_memory import (
+    FrontierMemory,
+    hypothesis_frontiers,
+    scan_range_frontiers,
+)
 from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
@@ -67,7 +71,7 @@ from boxmap.mapping.nav import build_nav
 from boxmap.mapping.predictors import OraclePredictor
 from boxmap.mapping.step import graph_step
 from boxmap.mapping.topo import TopoGraph
-from boxmap.pathing import DEFAULT_MIN_FRONTIER, astar_mask, dijkstra_costs, traversable_mask
+from boxmap.pathing import DEFAULT_MIN_FRONTIER, astar_mask, dijkstra_costs, find_frontiers, traversable_mask
 
 
 @dataclass
@@ -158,6 +162,10 @@ class TopoStrategy:
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
     (M1 counts their cells). ``"beyond_home"``: only on maps whose canvas exceeds
     :data:`~boxmap.explore.episode.BEYOND_HOME_CANVAS_M2` (the strategy never sees the plan's free space)."""
+    remember_hypothesised: bool = False
+    """With ``frontier_memory``: also the scan's frontiers inside a room box not entered yet, which only the
+    network's hypothesis explains (:func:`.frontier_memory.hypothesis_frontiers`): if a later prediction
+    drops the room, they are open again."""
     name: str = "greedy"
 
     def __post_init__(self) -> None:
@@ -388,11 +396,14 @@ class TopoStrategy:
         of ``view`` and those where the scan ran out of range (on ``view`` the ring the rendering draws
         around a box can close them)."""
         rng = self._range_px(state)
+        seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
         self._memory.remembered = scan_range_frontiers(state.last_local, state.robot.cell, rng,
-                                                       self.finish_min_frontier)
+                                                       self.finish_min_frontier, frontiers=seen)
         scan = {id(f) for f in self._memory.remembered}
         now = self.open_frontiers(view, (), state.visited, rng)
-        self._memory.update(now, state.last_local, view, state.visited, self.revisit_px)
+        hyp = hypothesis_frontiers(seen, [r.box for r in self.topo.rooms.values()], state.visited) \
+            if self.remember_hypothesised else []
+        self._memory.update(now + hyp, state.last_local, view, state.visited, self.revisit_px)
         self._memory.remembered += [f for f in now if id(f) in scan]  # not the view's: none would find them
 
     def _range_px(self, state) -> float:

@@ -61,15 +61,35 @@ class FrontierMemory:
 
 
 def scan_range_frontiers(local: np.ndarray, pose_rc, range_px: float, min_size: int,
-                         margin: float = 3.0) -> list:
+                         margin: float = 3.0, frontiers: list | None = None) -> list:
     """The frontiers of the scan's own map ``local`` where its beams ran out of range, cut to their cells
     within ``margin`` of ``range_px`` from the pose (at least ``min_size`` of them): the free space goes on
     there, whatever a box says. The rest of such a segment is the side of a beam's shadow, often nearer,
-    where a box may well explain it."""
+    where a box may well explain it. ``frontiers``: those of ``local``, when already found."""
     p = np.asarray(pose_rc, dtype=np.float64)
     out = []
-    for f in find_frontiers(local, min_size=min_size):
+    for f in find_frontiers(local, min_size=min_size) if frontiers is None else frontiers:
         far = np.hypot(*(f.cells.astype(np.float64) - p).T) >= range_px - margin
         if far.sum() >= min_size:
             out.append(f if far.all() else Frontier.of_cells(f.cells[far]))
+    return out
+
+
+def hypothesis_frontiers(frontiers: list, boxes, poses) -> list:
+    """Those of the scan's ``frontiers`` whose goal lies in one of the room ``boxes`` (world pixels) that no
+    measurement of ``poses`` was taken in: only the network's hypothesis of a room there explains them (the
+    rendered graph draws it as free space). Remembered, they stay hidden while that room is still to visit
+    and come back as open frontiers if a later prediction drops the room."""
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    p = np.asarray(poses, dtype=np.float64).reshape(-1, 2)
+    if not len(b) or not frontiers:
+        return []
+    u, v = p[:, 1] + 0.5, p[:, 0] + 0.5
+    entered = ((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any(axis=1)
+    b = b[~entered]
+    out = []
+    for f in frontiers:
+        gu, gv = f.goal[1] + 0.5, f.goal[0] + 0.5
+        if ((b[:, 0] <= gu) & (gu < b[:, 2]) & (b[:, 1] <= gv) & (gv < b[:, 3])).any():
+            out.append(f)
     return out
