@@ -100,7 +100,9 @@ def _wrapped(clock: _Clock):
 
 def predictors(models, weights=None, threshold: float = 0.5) -> dict:
     """``{model: (timed predictor, source or None)}``: ``small`` the shipped weights, any other name an
-    untrained net of ``conf/model/<name>.yaml`` whose predictions are replaced by the shipped model's."""
+    untrained net of ``conf/model/<name>.yaml`` whose predictions are replaced by the shipped model's. Each
+    runs the frozen trace a loaded model runs (:class:`~boxmap.model.weights.Predictor`), built before the
+    timing starts."""
     shipped = ModelPredictor(load_predictor(weights, threshold=threshold))
     out = {}
     for m in models:
@@ -108,7 +110,12 @@ def predictors(models, weights=None, threshold: float = 0.5) -> dict:
             out[m] = (shipped, None)
         else:
             torch.manual_seed(0)
-            out[m] = (ModelPredictor(Predictor(BoxMapNet(**net_kwargs(m)), threshold=threshold)), shipped)
+            net = Predictor(BoxMapNet(**net_kwargs(m)), threshold=threshold, traced=True)
+            out[m] = (ModelPredictor(net), shipped)
+    blank = np.zeros((2, 128, 128), np.float32)
+    for timed, _ in out.values():
+        timed.predictor.predict(blank)  # the trace is made on the first call, not in an update
+    shipped.predictor.predict(blank)
     return out
 
 

@@ -10,6 +10,7 @@ import torch
 
 from boxmap.configs import compose
 from boxmap.model.boxmap import count_parameters
+from boxmap.model.weights import frozen_trace
 from boxmap.objectives.losses import BoxMapCriterion
 
 
@@ -61,6 +62,17 @@ def bench_model(
                 net(x1)
                 times.append(time.perf_counter() - t)
         res["latency_ms_b1_1thread"] = 1000 * statistics.median(times)
+        traced = frozen_trace(net, x1)  # what load_predictor runs at batch 1, side by side
+        with torch.inference_mode():
+            for _ in range(3):
+                traced(x1)
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                traced(x1)
+                times.append(time.perf_counter() - t)
+        res["latency_ms_b1_1thread_traced"] = 1000 * statistics.median(times)
+        res["traced_over_eager"] = res["latency_ms_b1_1thread_traced"] / res["latency_ms_b1_1thread"]
         # training step: batch train_batch, two threads, matched loss
         torch.set_num_threads(2)
         net.train()

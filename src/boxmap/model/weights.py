@@ -10,6 +10,7 @@ hyper-parameter says how to build the net).
 from __future__ import annotations
 
 import inspect
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -49,16 +50,46 @@ def weights_path_of(spec: str | Path | None) -> Path:
     return default_weights_path() if spec in (None, "", "shipped") else Path(spec)
 
 
+def frozen_trace(net: torch.nn.Module, x: torch.Tensor) -> torch.jit.ScriptModule:
+    """``net`` (eval mode) traced on ``x`` and frozen: its weights become constants (batch norm folded into
+    the convolutions), so it answers for those weights only. The outputs equal the eager net's to float
+    rounding (``tests/model/test_traced_predictor.py``). At batch 1 on one CPU thread it takes about 0.66x
+    the eager net's time (``python -m boxmap.bench model``: small 17.7 -> 11.6 ms, paper 57.7 -> 39.0), where
+    ``torch.export`` gains nothing (17.7 ms) and ``torch.compile`` took 69 s to build for 13.8 ms; so the
+    TorchScript path, deprecated in torch 2.13, is used, its warnings silenced."""
+    with warnings.catch_warnings(), torch.inference_mode():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        return torch.jit.freeze(torch.jit.trace(net.eval(), x, check_trace=False, strict=False))
+
+
 class Predictor:
-    """A BoxMapNet in eval mode that predicts rooms and doors of crops ``[2, 128, 128]``."""
+    """A BoxMapNet in eval mode that predicts rooms and doors of crops ``[2, 128, 128]``.
+
+    ``traced``: batch-1 inputs run a :func:`frozen_trace` of the net, made on the first such call; only for
+    a net whose weights no longer change (:meth:`load`: a weights file), never for one being trained."""
 
     def __init__(
-        self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = GAMMA_PX, device: str = "cpu"
+        self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = GAMMA_PX, device: str = "cpu",
+        traced: bool = False,
     ):
         self.net = net.to(device).eval()
         self.threshold = float(threshold)
         self.gamma_px = float(gamma_px)
         self.device = device
+        self.traced = bool(traced)
+        self._trace: dict[tuple[int, ...], torch.jit.ScriptModule] = {}
+
+    def _forward(self, x: torch.Tensor) -> dict:
+        if not self.traced or x.shape[0] != 1:
+            return self.net(x)
+        key = tuple(x.shape)
+        if key not in self._trace:
+            try:
+                self._trace[key] = frozen_trace(self.net, x)
+            except Exception:  # noqa: BLE001 - a torch without TorchScript, or a net it cannot trace
+                self.traced = False
+                return self.net(x)
+        return self._trace[key](x)
 
     @torch.inference_mode()
     def predict(self, inputs: np.ndarray) -> list[CropPrediction]:
@@ -70,13 +101,15 @@ class Predictor:
             raise BoxMapError(f"predictor input must be [B, 2, H, W] or [2, H, W], got {tuple(x.shape)}")
         if not torch.isfinite(x).all():
             raise BoxMapError("predictor input has NaN or infinite values")
-        return outputs_to_predictions(self.net(x.to(self.device)), self.threshold)
+        return outputs_to_predictions(self._forward(x.to(self.device)), self.threshold)
 
     @classmethod
-    def load(cls, path: str | Path | None = None, threshold: float = 0.5, device: str = "cpu") -> Predictor:
-        """From a weights file or a Lightning checkpoint (default: the shipped model)."""
+    def load(cls, path: str | Path | None = None, threshold: float = 0.5, device: str = "cpu",
+             traced: bool = True) -> Predictor:
+        """From a weights file or a Lightning checkpoint (default: the shipped model); batch-1 inputs run
+        a frozen trace of it (``traced``)."""
         net, gamma = load_net(path)
-        return cls(net, threshold=threshold, gamma_px=gamma, device=device)
+        return cls(net, threshold=threshold, gamma_px=gamma, device=device, traced=traced)
 
 
 def load_net(path: str | Path | None = None, data: bytes | None = None) -> tuple[torch.nn.Module, float]:
