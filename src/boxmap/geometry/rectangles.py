@@ -71,6 +71,44 @@ def _largest_rectangle_nb(mask, min_h, min_w):  # pragma: no cover (compiled)
     return best, b0, b1, b2, b3
 
 
+@nb.njit(cache=True)
+def _best_bridge_nb(mask, min_h, min_w, sums):  # pragma: no cover (compiled)
+    """The first rectangle of :func:`_maximal_rectangles` of the largest area among those that overlap the
+    region of ``sums[0]`` and that of one of ``sums[1:]`` (summed-area tables ``[G, H + 1, W + 1]``),
+    compiled: ``(area, r0, c0, r1, c1)``, area 0 when none does."""
+    h_, w_ = mask.shape
+    heights = np.zeros(w_ + 1, np.int64)
+    st_s = np.empty(w_ + 1, np.int64)
+    st_h = np.empty(w_ + 1, np.int64)
+    best, b0, b1, b2, b3 = 0, -1, -1, -1, -1
+    for r in range(h_):
+        top = 0
+        for c in range(w_):
+            heights[c] = heights[c] + 1 if mask[r, c] else 0
+            top = max(top, heights[c])
+        if top < min_h:
+            continue
+        n = 0
+        for c in range(w_ + 1):
+            h = heights[c]
+            start = c
+            while n > 0 and st_h[n - 1] >= h:
+                n -= 1
+                s, sh = st_s[n], st_h[n]
+                if sh >= min_h and c - s >= min_w and sh * (c - s) > best:
+                    r0, r1 = r - sh + 1, r + 1
+                    g0 = sums[0, r1, c] - sums[0, r0, c] - sums[0, r1, s] + sums[0, r0, s]
+                    if g0 > 0:
+                        for g in range(1, sums.shape[0]):
+                            if sums[g, r1, c] - sums[g, r0, c] - sums[g, r1, s] + sums[g, r0, s] > 0:
+                                best, b0, b1, b2, b3 = sh * (c - s), r0, s, r1, c
+                                break
+                start = s
+            st_s[n], st_h[n] = start, h
+            n += 1
+    return best, b0, b1, b2, b3
+
+
 def _largest_rectangle(mask: np.ndarray, min_h: int, min_w: int) -> PixelBox | None:
     """Largest-area all-True rectangle of ``mask`` with sides of at least ``min_h`` x ``min_w`` pixels (the
     first of :func:`_maximal_rectangles` with that area; compiled, the same rectangle)."""
@@ -83,10 +121,6 @@ def _summed(mask: np.ndarray) -> np.ndarray:
     out = np.zeros((mask.shape[0] + 1, mask.shape[1] + 1), dtype=np.int64)
     out[1:, 1:] = mask.astype(np.int64).cumsum(0).cumsum(1)
     return out
-
-
-def _rect_sum(integral: np.ndarray, r0: int, c0: int, r1: int, c1: int) -> int:
-    return int(integral[r1, c1] - integral[r0, c1] - integral[r1, c0] + integral[r0, c0])
 
 
 def _extend_maximal(box: PixelBox, integral: np.ndarray) -> PixelBox:
@@ -202,22 +236,18 @@ def _connect(region: np.ndarray, boxes: list[PixelBox], min_side: int) -> list[P
         groups = _groups(boxes)
         if len(groups) < 2:
             break
-        sums = []
-        for g in groups:
+        sums = np.zeros((len(groups), region.shape[0] + 1, region.shape[1] + 1), dtype=np.int64)
+        for n, g in enumerate(groups):
             m = np.zeros(region.shape, dtype=bool)
             for k in g:
                 r0, c0, r1, c1 = boxes[k]
                 m[r0:r1, c0:c1] = True
-            sums.append(_summed(m))
-        best_area, best = 0, None
-        for area, rect in _maximal_rectangles(region, min_side, min_side):
-            if area <= best_area or _rect_sum(sums[0], *rect) == 0:
-                continue
-            if any(_rect_sum(sm, *rect) > 0 for sm in sums[1:]):
-                best_area, best = area, rect
-        if best is None:
+            sums[n] = _summed(m)
+        area, r0, c0, r1, c1 = _best_bridge_nb(np.ascontiguousarray(region, dtype=np.bool_), int(min_side),
+                                               int(min_side), sums)
+        if area <= 0:
             break
-        boxes.append(best)  # maximal already: extending it cannot reach further
+        boxes.append((int(r0), int(c0), int(r1), int(c1)))  # maximal already: it cannot grow further
     main = _groups(boxes)[0]
     return [boxes[k] for k in main]
 

@@ -4,20 +4,10 @@
 from __future__ import annotations
 
 import cv2
+import numba as nb
 import numpy as np
 
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
-
-
-def _column_runs(mask: np.ndarray) -> list[tuple[int, int, int]]:
-    """Maximal runs ``[a, b)`` of True down each column ``j`` of a 2-D mask, as ``(j, a, b)`` ordered by
-    column, then by row: every column at once (one numpy pass, not one per column)."""
-    pad = np.zeros((mask.shape[0] + 2, mask.shape[1]), np.int8)
-    pad[1:-1] = mask
-    d = np.diff(pad, axis=0).T  # [columns, rows + 1]: +1 where a run starts, -1 past its end
-    js, starts = np.nonzero(d == 1)
-    _, ends = np.nonzero(d == -1)
-    return list(zip(js.tolist(), starts.tolist(), ends.tolist(), strict=True))
 
 
 def door_openings(
@@ -46,33 +36,64 @@ def door_openings(
     return _one_per_opening(cands)
 
 
+@nb.njit(cache=True)
+def _wall_runs(o, f, t, side_lo, side_hi):  # pragma: no cover - compiled
+    """``(j, a, b) int64 [R, 3]`` of :func:`_openings_through_walls`: per wall start ``c = j + 1`` (columns
+    ``c .. c + t - 1``) and run ``[a, b)`` of rows measured free across the wall with no wall beside it,
+    those that pass every test of :func:`door_openings`; ordered by column, then row (compiled: one pass
+    instead of a numpy mask per thickness and a Python loop per run)."""
+    s, w = o.shape
+    n = w - t - 1
+    out = np.empty((max(n, 0) * ((s + 1) // 2 + 1), 3), np.int64)
+    m = 0
+    for j in range(n):
+        c, r = j + 1, j + 1 + t  # first wall column, the column right of the wall
+        a = -1
+        for i in range(s + 1):
+            ok = i < s and not o[i, j] and not o[i, r]
+            if ok:
+                for k in range(t):
+                    if not f[i, c + k]:
+                        ok = False
+                        break
+            if ok:
+                if a < 0:
+                    a = i
+                continue
+            if a < 0:
+                continue
+            b, a0 = i, a
+            a = -1
+            if not (side_lo <= b - a0 <= side_hi) or a0 == 0 or b >= s:
+                continue
+            closed = True
+            for k in range(t):
+                if not (o[a0 - 1, c + k] and o[b, c + k]):
+                    closed = False
+                    break
+            if not closed:
+                continue
+            if (o[a0 - 1, j] or o[a0 - 1, r]) and (o[b, j] or o[b, r]):
+                continue  # wall beside the wall at both ends: a corridor's end, not a door
+            left = right = through = False
+            for i2 in range(a0, b):
+                left = left or f[i2, j]
+                right = right or f[i2, r]
+                through = through or (f[i2, j] and f[i2, r])
+            through = through or (f[a0 - 1, j] and f[a0 - 1, r]) or (f[b, j] and f[b, r])
+            if left and right and through:
+                out[m, 0], out[m, 1], out[m, 2] = j, a0, b
+                m += 1
+    return out[:m]
+
+
 def _openings_through_walls(o: np.ndarray, f: np.ndarray, t: int, axis: int, door_side) -> list[tuple]:
     """The openings of :func:`door_openings` through vertical walls ``t`` px thick of the (possibly
     transposed) occupied / free masks ``o``, ``f``: ``(box, axis, wall)`` in the map's own frame."""
-    s, w = o.shape  # along the wall, across it
-    n = w - t - 1  # wall starts c = 1 .. w - t - 1
-    if n <= 0:
-        return []
-    wf = np.ones((s, n), bool)
-    wo = np.ones((s, n), bool)
-    for k in range(t):
-        wf &= f[:, 1 + k : 1 + k + n]
-        wo &= o[:, 1 + k : 1 + k + n]
-    left, right = slice(0, n), slice(1 + t, 1 + t + n)
-    clear = ~o[:, left] & ~o[:, right]  # no wall beside the wall: free or not yet seen
-    seen = f[:, left] & f[:, right]
-    wf &= clear
     out = []
-    for j, a, b in _column_runs(wf):
+    for j, a, b in _wall_runs(np.ascontiguousarray(o), np.ascontiguousarray(f), int(t), int(door_side[0]),
+                              int(door_side[1])).tolist():
         c = j + 1
-        if not (door_side[0] <= b - a <= door_side[1]) or a == 0 or b >= s:
-            continue
-        if not (wo[a - 1, j] and wo[b, j]) or not (clear[a - 1, j] or clear[b, j]):
-            continue
-        if not (f[a:b, j].any() and f[a:b, c + t].any()) or not (
-            seen[a - 1, j] or seen[b, j] or seen[a:b, j].any()
-        ):
-            continue  # seen through: free measured on both sides
         mid, half = c + t / 2, (b - a) / 2
         if axis == 0:
             out.append(((mid - half, a, mid + half, b), axis, (c, a, c + t, b)))
@@ -155,6 +176,7 @@ def snap_doors(
     max_wall: int = 3,
     min_known: float = 0.9,
     keep_unmeasured: bool = False,
+    openings: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The doors of a crop from its measured openings and the network's doors.
 
@@ -163,7 +185,8 @@ def snap_doors(
     A network door within ``max_door_shift`` px of an opening is that door; one with no opening near it
     is dropped unless ``keep_unmeasured`` is on and less than ``min_known`` of its neighbourhood is
     measured (then it stays as predicted: nothing contradicts it yet). Returns ``(boxes [D, 4] normalised,
-    rooms [D, 2] into room_boxes, scores [D])``.
+    rooms [D, 2] into room_boxes, scores [D])``. ``openings``: :func:`door_openings` of ``measured`` with
+    these ``door_side`` and ``max_wall``, when already found.
     """
     s = measured.shape[0]
     rb = np.asarray(room_boxes, dtype=np.float64).reshape(-1, 4) * s
@@ -171,7 +194,7 @@ def snap_doors(
     pairs = np.asarray(door_rooms, dtype=np.int64).reshape(-1, 2)
     scores = np.asarray(door_scores, dtype=np.float64).reshape(-1)
     known = measured != UNKNOWN
-    opens, axes, _ = door_openings(measured, door_side, max_wall)
+    opens, axes, _ = door_openings(measured, door_side, max_wall) if openings is None else openings
     out_b, out_r, out_s = [], [], []
     for box, axis in zip(opens, axes, strict=True):
         i, j = boxes_joined_by_door(rb, *points_across_door(box, axis))

@@ -127,7 +127,8 @@ def refine_prediction(
         n = len(rooms)
         rooms, room_scores = rooms_behind_openings(rooms, room_scores, measured, openings)
         exact = np.concatenate([exact, np.zeros(len(rooms) - n, bool)])  # cut parts, placeholders
-    doors, pairs, scores = snap_doors(rooms, net_doors, net_pairs, net_scores, measured, **door_kw)
+    doors, pairs, scores = snap_doors(rooms, net_doors, net_pairs, net_scores, measured, **door_kw,
+                                      openings=openings)
     return replace(
         pred,
         room_boxes=rooms,
