@@ -11,6 +11,7 @@ seen_share: 0.8            # a box of an entered multi-box room is visited once 
 refine: true               # snap the network's rooms and doors onto the measured map
 exact_visited: true        # rooms measured whole count as visited
 exact_scan_share: 0.5      # paper/compact: exact only when this share of the box is free in the scan itself
+exact_ring_share: 0.7      # ... and, for a room not entered yet, this share of the ring around it measured there
 keep_seen_doors: true      # paper/compact: a stored door a crop sees and does not predict again stays
 junction_goals: true       # measure an L/T room where its boxes cross
 frontier_near_px: 8.0      # the frontier fallback only takes frontiers this near the room (null: any)
@@ -31,4 +32,4 @@ local_frontiers: true      # paper/compact: a room's frontier fallback on the re
 graph_frontiers: true      # paper/compact: frontiers of the rendered graph + scan (false: the paper's stop)
 frontier_memory: true      # paper/compact: keep open frontiers seen earlier until explained
                            # (true | false | beyond_home: in worlds larger than a home only)
-remember_hypothesised: false  # ... and the scan's frontiers inside rooms predicted, not entered yet
+remember_hypothesised: true   # ... and the scan's frontiers inside rooms predicted, not entered yet

@@ -70,7 +70,8 @@ def test_refine_group_is_the_refine_defaults(e):
                 if k not in skip and p.default is not inspect.Parameter.empty}
 
     code = {**defaults(refine_prediction, ()), **defaults(snap_box, ()),
-            **defaults(snap_doors, ("room_boxes", "door_boxes", "door_rooms", "door_scores", "measured"))}
+            **defaults(snap_doors, ("room_boxes", "door_boxes", "door_rooms", "door_scores", "measured",
+                                    "openings"))}  # found by refine_prediction, no setting
     assert list(code) == refine_names()
     _same(e["refine"], code)
 

@@ -53,7 +53,7 @@ def refine_names() -> list[str]:
     own = list(inspect.signature(refine_prediction).parameters)[2:-1]  # after pred, measured; before **kw
     room = list(inspect.signature(snap_box).parameters)[2:]  # after box, grid
     door = list(inspect.signature(snap_doors).parameters)[5:]  # after the boxes, pairs, scores, measured
-    return own + room + door
+    return own + room + [k for k in door if k != "openings"]  # openings: found by refine_prediction itself
 
 
 def _check_name(name: str) -> None:

@@ -51,6 +51,24 @@ def point_box_distance(uv, b) -> float:
     return float(np.hypot(dx, dy))
 
 
+def ring_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
+    """Share of known pixels ``[N]`` in the one-pixel ring just outside each normalised box ``[N, 4]`` over
+    the square mask ``known bool [S, S]`` (the box's pixels as :func:`observed_fraction` counts them);
+    ring pixels beyond the mask count as not known."""
+    s = known.shape[0]
+    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    x0, y0, x1, y1 = px.T
+
+    def total(a0, b0, a1, b1):
+        a0, b0, a1, b1 = (np.clip(v, 0, s) for v in (a0, b0, a1, b1))
+        return integral[b1, a1] - integral[b0, a1] - integral[b1, a0] + integral[b0, a0]
+
+    ring = total(x0 - 1, y0 - 1, x1 + 1, y1 + 1) - total(x0, y0, x1, y1)
+    area = (x1 - x0 + 2) * (y1 - y0 + 2) - (x1 - x0) * (y1 - y0)
+    return ring / np.maximum(area, 1)
+
+
 def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Share of known pixels ``[N]`` inside each normalised box ``[N, 4]`` over the square mask
     ``known bool [S, S]``; a pixel counts when its centre lies in the box."""

@@ -101,6 +101,10 @@ class TopoStrategy:
     """``paper``/``compact``: a room becomes exact (measured whole) only when this share of its box is free
     in the scan itself: refined on the rendered graph, every room of the graph looks closed, and the graph
     would confirm its own hypotheses (None: as the refinement says)."""
+    exact_ring_share: float = 0.7
+    """``paper``/``compact`` (with ``exact_scan_share``): a room not entered yet becomes exact only when this
+    share of the one-pixel ring around its box is measured in the scan (0: no such test;
+    :func:`boxmap.mapping.step.graph_step`)."""
     keep_seen_doors: bool = True
     """``paper``/``compact``: a stored door stays when a crop sees it and the new prediction does not
     repeat it (unless its rooms go): the rendered graph is the only memory of the openings measured."""
@@ -162,7 +166,7 @@ class TopoStrategy:
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
     (M1 counts their cells). ``"beyond_home"``: only on maps whose canvas exceeds
     :data:`~boxmap.explore.episode.BEYOND_HOME_CANVAS_M2` (the strategy never sees the plan's free space)."""
-    remember_hypothesised: bool = False
+    remember_hypothesised: bool = True
     """With ``frontier_memory``: also the scan's frontiers inside a room box not entered yet, which only the
     network's hypothesis explains (:func:`.frontier_memory.hypothesis_frontiers`): if a later prediction
     drops the room, they are open again."""
@@ -277,7 +281,8 @@ class TopoStrategy:
         scan_says = self.mode != "grid" and self.exact_scan_share is not None
         pred = graph_step(self.topo, self._pred, inputs, pose, up.refine, refine, self.refine_kwargs,
                           check_map=up.check, exact_evidence=state.last_local if scan_says else None,
-                          exact_share=self.exact_scan_share or 0.0)
+                          exact_share=self.exact_scan_share or 0.0, exact_ring=self.exact_ring_share,
+                          poses=state.visited)
         if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode
             self._prev_grid = state.map.grid.copy()
         self._grid = grid
