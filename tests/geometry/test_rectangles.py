@@ -3,7 +3,7 @@ the plain maximal-rectangle enumeration picks."""
 
 import numpy as np
 
-from boxmap.geometry.rectangles import _best_bridge_nb, _largest_rectangle, _maximal_rectangles, _summed
+from boxmap.geometry.rectangles import _best_rectangle_nb, _largest_rectangle, _maximal_rectangles, _summed
 
 
 def _first_largest(mask, min_h, min_w):
@@ -59,7 +59,7 @@ def test_the_compiled_bridge_is_the_enumerations_first_largest_bridge():
         groups = [rng.random((h, w)) < rng.uniform(0.02, 0.3) for _ in range(int(rng.integers(2, 4)))]
         sums = np.stack([_summed(g) for g in groups])
         m = int(rng.integers(1, 4))
-        area, r0, c0, r1, c1 = _best_bridge_nb(mask, m, m, sums)
+        area, r0, c0, r1, c1 = _best_rectangle_nb(mask, m, m, sums)
         want = _first_bridge(mask, m, groups)
         assert (None if area <= 0 else (int(r0), int(c0), int(r1), int(c1))) == want
         n_found += want is not None

@@ -40,6 +40,19 @@ def _synthetic_batch(batch: int, size: int = 128, seed: int = 0):
     return x, targets
 
 
+def _median_ms(f, x, repeats: int) -> float:
+    """Median ms of ``f(x)`` without gradients, after 3 warm-up calls."""
+    with torch.inference_mode():
+        for _ in range(3):
+            f(x)
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            f(x)
+            times.append(time.perf_counter() - t)
+    return 1000 * statistics.median(times)
+
+
 def bench_model(
     names=("small", "paper"), train_batch: int = 32, repeats: int = 20, train_repeats: int = 5
 ) -> dict:
@@ -53,25 +66,8 @@ def bench_model(
         torch.set_num_threads(1)
         net.eval()
         x1, _ = _synthetic_batch(1)
-        with torch.inference_mode():
-            for _ in range(3):
-                net(x1)
-            times = []
-            for _ in range(repeats):
-                t = time.perf_counter()
-                net(x1)
-                times.append(time.perf_counter() - t)
-        res["latency_ms_b1_1thread"] = 1000 * statistics.median(times)
-        traced = frozen_trace(net, x1)  # what load_predictor runs at batch 1, side by side
-        with torch.inference_mode():
-            for _ in range(3):
-                traced(x1)
-            times = []
-            for _ in range(repeats):
-                t = time.perf_counter()
-                traced(x1)
-                times.append(time.perf_counter() - t)
-        res["latency_ms_b1_1thread_traced"] = 1000 * statistics.median(times)
+        res["latency_ms_b1_1thread"] = _median_ms(net, x1, repeats)
+        res["latency_ms_b1_1thread_traced"] = _median_ms(frozen_trace(net, x1), x1, repeats)  # as loaded
         res["traced_over_eager"] = res["latency_ms_b1_1thread_traced"] / res["latency_ms_b1_1thread"]
         # training step: batch train_batch, two threads, matched loss
         torch.set_num_threads(2)

@@ -41,9 +41,22 @@ def _maximal_rectangles(mask: np.ndarray, min_h: int, min_w: int):
 
 
 @nb.njit(cache=True)
-def _largest_rectangle_nb(mask, min_h, min_w):  # pragma: no cover (compiled)
+def _bridges(sums, r0, c0, r1, c1):  # pragma: no cover (compiled)
+    """Whether the rectangle overlaps the region of ``sums[0]`` and that of one of ``sums[1:]``."""
+    if sums[0, r1, c1] - sums[0, r0, c1] - sums[0, r1, c0] + sums[0, r0, c0] <= 0:
+        return False
+    for g in range(1, sums.shape[0]):
+        if sums[g, r1, c1] - sums[g, r0, c1] - sums[g, r1, c0] + sums[g, r0, c0] > 0:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def _best_rectangle_nb(mask, min_h, min_w, sums):  # pragma: no cover (compiled)
     """:func:`_maximal_rectangles` folded to the first rectangle of the largest area, compiled:
-    ``(area, r0, c0, r1, c1)``, area 0 when none fits."""
+    ``(area, r0, c0, r1, c1)``, area 0 when none fits. ``sums``: summed-area tables ``[G, H + 1, W + 1]``;
+    with ``G > 0`` only rectangles that overlap the region of ``sums[0]`` and that of one of ``sums[1:]``
+    count (a bridge of :func:`_connect`), with ``G = 0`` every one."""
     h_, w_ = mask.shape
     heights = np.zeros(w_ + 1, np.int64)
     st_s = np.empty(w_ + 1, np.int64)
@@ -63,7 +76,8 @@ def _largest_rectangle_nb(mask, min_h, min_w):  # pragma: no cover (compiled)
             while n > 0 and st_h[n - 1] >= h:
                 n -= 1
                 s, sh = st_s[n], st_h[n]
-                if sh >= min_h and c - s >= min_w and sh * (c - s) > best:
+                if sh >= min_h and c - s >= min_w and sh * (c - s) > best and (
+                        sums.shape[0] == 0 or _bridges(sums, r - sh + 1, s, r + 1, c)):
                     best, b0, b1, b2, b3 = sh * (c - s), r - sh + 1, s, r + 1, c
                 start = s
             st_s[n], st_h[n] = start, h
@@ -71,49 +85,15 @@ def _largest_rectangle_nb(mask, min_h, min_w):  # pragma: no cover (compiled)
     return best, b0, b1, b2, b3
 
 
-@nb.njit(cache=True)
-def _best_bridge_nb(mask, min_h, min_w, sums):  # pragma: no cover (compiled)
-    """The first rectangle of :func:`_maximal_rectangles` of the largest area among those that overlap the
-    region of ``sums[0]`` and that of one of ``sums[1:]`` (summed-area tables ``[G, H + 1, W + 1]``),
-    compiled: ``(area, r0, c0, r1, c1)``, area 0 when none does."""
-    h_, w_ = mask.shape
-    heights = np.zeros(w_ + 1, np.int64)
-    st_s = np.empty(w_ + 1, np.int64)
-    st_h = np.empty(w_ + 1, np.int64)
-    best, b0, b1, b2, b3 = 0, -1, -1, -1, -1
-    for r in range(h_):
-        top = 0
-        for c in range(w_):
-            heights[c] = heights[c] + 1 if mask[r, c] else 0
-            top = max(top, heights[c])
-        if top < min_h:
-            continue
-        n = 0
-        for c in range(w_ + 1):
-            h = heights[c]
-            start = c
-            while n > 0 and st_h[n - 1] >= h:
-                n -= 1
-                s, sh = st_s[n], st_h[n]
-                if sh >= min_h and c - s >= min_w and sh * (c - s) > best:
-                    r0, r1 = r - sh + 1, r + 1
-                    g0 = sums[0, r1, c] - sums[0, r0, c] - sums[0, r1, s] + sums[0, r0, s]
-                    if g0 > 0:
-                        for g in range(1, sums.shape[0]):
-                            if sums[g, r1, c] - sums[g, r0, c] - sums[g, r1, s] + sums[g, r0, s] > 0:
-                                best, b0, b1, b2, b3 = sh * (c - s), r0, s, r1, c
-                                break
-                start = s
-            st_s[n], st_h[n] = start, h
-            n += 1
-    return best, b0, b1, b2, b3
+_ANY = np.zeros((0, 1, 1), np.int64)
+"""No group constraint for :func:`_best_rectangle_nb`."""
 
 
 def _largest_rectangle(mask: np.ndarray, min_h: int, min_w: int) -> PixelBox | None:
     """Largest-area all-True rectangle of ``mask`` with sides of at least ``min_h`` x ``min_w`` pixels (the
     first of :func:`_maximal_rectangles` with that area; compiled, the same rectangle)."""
-    area, r0, c0, r1, c1 = _largest_rectangle_nb(np.ascontiguousarray(mask, dtype=np.bool_), int(min_h),
-                                                 int(min_w))
+    area, r0, c0, r1, c1 = _best_rectangle_nb(np.ascontiguousarray(mask, dtype=np.bool_), int(min_h),
+                                               int(min_w), _ANY)
     return (int(r0), int(c0), int(r1), int(c1)) if area > 0 else None
 
 
@@ -243,8 +223,8 @@ def _connect(region: np.ndarray, boxes: list[PixelBox], min_side: int) -> list[P
                 r0, c0, r1, c1 = boxes[k]
                 m[r0:r1, c0:c1] = True
             sums[n] = _summed(m)
-        area, r0, c0, r1, c1 = _best_bridge_nb(np.ascontiguousarray(region, dtype=np.bool_), int(min_side),
-                                               int(min_side), sums)
+        area, r0, c0, r1, c1 = _best_rectangle_nb(np.ascontiguousarray(region, dtype=np.bool_), int(min_side),
+                                                  int(min_side), sums)
         if area <= 0:
             break
         boxes.append((int(r0), int(c0), int(r1), int(c1)))  # maximal already: it cannot grow further
