@@ -113,9 +113,8 @@ def predictors(models, weights=None, threshold: float = 0.5) -> dict:
             net = Predictor(BoxMapNet(**net_kwargs(m)), threshold=threshold, traced=True)
             out[m] = (ModelPredictor(net), shipped)
     blank = np.zeros((2, 128, 128), np.float32)
-    for timed, _ in out.values():
+    for timed in {shipped, *(t for t, _ in out.values())}:
         timed.predictor.predict(blank)  # the trace is made on the first call, not in an update
-    shipped.predictor.predict(blank)
     return out
 
 

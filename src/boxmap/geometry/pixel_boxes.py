@@ -51,31 +51,43 @@ def point_box_distance(uv, b) -> float:
     return float(np.hypot(dx, dy))
 
 
+def cells_in_boxes(cells_rc, boxes) -> np.ndarray:
+    """``bool [N, P]``: whether the centre of each grid cell ``(r, c)`` of ``cells_rc [P, 2]`` lies in each
+    continuous pixel box of ``boxes [N, 4]`` (:func:`point_in_box` for every pair at once)."""
+    p = np.asarray(cells_rc, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    u, v = p[:, 1] + 0.5, p[:, 0] + 0.5
+    return (b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])
+
+
+def _crop_sums(boxes: np.ndarray, known: np.ndarray, grow: int = 0) -> np.ndarray:
+    """Known pixels ``[N]`` of the square mask ``known [S, S]`` in each normalised box ``[N, 4]`` grown by
+    ``grow`` pixels on every side (clipped to the mask); a pixel counts when its centre lies in the box."""
+    s = known.shape[0]
+    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    x0, y0, x1, y1 = (np.clip(v, 0, s) for v in (px[:, 0] - grow, px[:, 1] - grow, px[:, 2] + grow,
+                                                 px[:, 3] + grow))
+    return integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+
+
+def _crop_sides(boxes: np.ndarray, s: int) -> tuple[np.ndarray, np.ndarray]:
+    """Width and height ``[N]`` in pixels of normalised boxes over a square mask of side ``s``."""
+    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    return px[:, 2] - px[:, 0], px[:, 3] - px[:, 1]
+
+
 def ring_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Share of known pixels ``[N]`` in the one-pixel ring just outside each normalised box ``[N, 4]`` over
     the square mask ``known bool [S, S]`` (the box's pixels as :func:`observed_fraction` counts them);
     ring pixels beyond the mask count as not known."""
-    s = known.shape[0]
-    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
-    x0, y0, x1, y1 = px.T
-
-    def total(a0, b0, a1, b1):
-        a0, b0, a1, b1 = (np.clip(v, 0, s) for v in (a0, b0, a1, b1))
-        return integral[b1, a1] - integral[b0, a1] - integral[b1, a0] + integral[b0, a0]
-
-    ring = total(x0 - 1, y0 - 1, x1 + 1, y1 + 1) - total(x0, y0, x1, y1)
-    area = (x1 - x0 + 2) * (y1 - y0 + 2) - (x1 - x0) * (y1 - y0)
-    return ring / np.maximum(area, 1)
+    w, h = _crop_sides(boxes, known.shape[0])
+    ring = _crop_sums(boxes, known, grow=1) - _crop_sums(boxes, known)
+    return ring / np.maximum((w + 2) * (h + 2) - w * h, 1)
 
 
 def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Share of known pixels ``[N]`` inside each normalised box ``[N, 4]`` over the square mask
     ``known bool [S, S]``; a pixel counts when its centre lies in the box."""
-    s = known.shape[0]
-    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
-    x0, y0, x1, y1 = px.T
-    n = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
-    area = np.maximum((x1 - x0) * (y1 - y0), 1)
-    return n / area
+    w, h = _crop_sides(boxes, known.shape[0])
+    return _crop_sums(boxes, known) / np.maximum(w * h, 1)

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from boxmap.geometry.pixel_boxes import observed_fraction, ring_fraction
+from boxmap.geometry.pixel_boxes import cells_in_boxes, observed_fraction, ring_fraction
 from boxmap.mapping.refine import refine_prediction
 from boxmap.mapping.topo import TopoGraph
 from boxmap.mapping.whole_rooms import mend_walls
@@ -54,10 +54,6 @@ def graph_step(topo: TopoGraph, predictor, inputs: np.ndarray, pose_rc, measured
 def _entered(boxes: np.ndarray, poses, pose_rc, size: int) -> np.ndarray:
     """Per normalised crop box ``[N, 4]`` of the crop of ``size`` centred at ``pose_rc``: whether one of
     the world cells ``poses`` lies in it."""
-    p = np.asarray(poses, dtype=np.float64).reshape(-1, 2)
-    if not len(p):
-        return np.zeros(len(boxes), bool)
     r0, c0 = pose_rc[0] - size // 2, pose_rc[1] - size // 2  # crop_centered's corner
-    u, v = (p[:, 1] - c0 + 0.5) / size, (p[:, 0] - r0 + 0.5) / size
-    b = boxes
-    return ((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any(axis=1)
+    world = np.asarray(boxes, dtype=np.float64) * size + np.array([c0, r0, c0, r0], dtype=np.float64)
+    return cells_in_boxes(poses, world).any(axis=1)

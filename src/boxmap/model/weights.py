@@ -53,10 +53,10 @@ def weights_path_of(spec: str | Path | None) -> Path:
 def frozen_trace(net: torch.nn.Module, x: torch.Tensor) -> torch.jit.ScriptModule:
     """``net`` (eval mode) traced on ``x`` and frozen: its weights become constants (batch norm folded into
     the convolutions), so it answers for those weights only. The outputs equal the eager net's to float
-    rounding (``tests/model/test_traced_predictor.py``). At batch 1 on one CPU thread it takes about 0.66x
-    the eager net's time (``python -m boxmap.bench model``: small 17.7 -> 11.6 ms, paper 57.7 -> 39.0), where
-    ``torch.export`` gains nothing (17.7 ms) and ``torch.compile`` took 69 s to build for 13.8 ms; so the
-    TorchScript path, deprecated in torch 2.13, is used, its warnings silenced."""
+    rounding (``tests/model/test_traced_predictor.py``). At batch 1 on one CPU thread it is faster than the
+    eager net, ``torch.export`` and ``torch.compile`` (``python -m boxmap.bench model``; docs/results.md,
+    "Decision latency"), so the TorchScript path, deprecated in torch 2.13, is used, its warnings
+    silenced."""
     with warnings.catch_warnings(), torch.inference_mode():
         warnings.simplefilter("ignore", DeprecationWarning)
         return torch.jit.freeze(torch.jit.trace(net.eval(), x, check_trace=False, strict=False))

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from boxmap.geometry.pixel_boxes import cells_in_boxes
 from boxmap.pathing import Frontier, find_frontiers, frontier_cells
 from boxmap.world.grid import UNKNOWN
 
@@ -81,15 +82,8 @@ def hypothesis_frontiers(frontiers: list, boxes, poses) -> list:
     rendered graph draws it as free space). Remembered, they stay hidden while that room is still to visit
     and come back as open frontiers if a later prediction drops the room."""
     b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-    p = np.asarray(poses, dtype=np.float64).reshape(-1, 2)
     if not len(b) or not frontiers:
         return []
-    u, v = p[:, 1] + 0.5, p[:, 0] + 0.5
-    entered = ((b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])).any(axis=1)
-    b = b[~entered]
-    out = []
-    for f in frontiers:
-        gu, gv = f.goal[1] + 0.5, f.goal[0] + 0.5
-        if ((b[:, 0] <= gu) & (gu < b[:, 2]) & (b[:, 1] <= gv) & (gv < b[:, 3])).any():
-            out.append(f)
-    return out
+    b = b[~cells_in_boxes(poses, b).any(axis=1)]  # the boxes no measurement was taken in
+    goals = cells_in_boxes([f.goal for f in frontiers], b).any(axis=0)
+    return [f for f, g in zip(frontiers, goals, strict=True) if g]

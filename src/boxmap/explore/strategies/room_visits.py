@@ -12,15 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.geometry.pixel_boxes import box_cells, iou_np
+from boxmap.geometry.pixel_boxes import box_cells, cells_in_boxes, iou_np
 from boxmap.world.grid import FREE
 
 
 def boxes_visited(boxes: list[np.ndarray], poses, grid: np.ndarray | None, seen_share: float) -> list[bool]:
     """Per box of one room: measured from inside it, or (the room entered) seen for ``seen_share``."""
-    p = np.asarray(poses, dtype=np.float64).reshape(-1, 2)
-    u, v = p[:, 1] + 0.5, p[:, 0] + 0.5  # point_in_box over every pose at once
-    inside = [bool(((b[0] <= u) & (u < b[2]) & (b[1] <= v) & (v < b[3])).any()) for b in boxes]
+    inside = cells_in_boxes(poses, boxes).any(axis=1).tolist()
     if not any(inside) or grid is None or seen_share >= 1:
         return inside
     out = []
