@@ -86,3 +86,19 @@ def _overfit(net, x, targets, crit, steps: int, lr: float = 3e-3):
 def overfit():
     """:func:`_overfit`: ``overfit(net, x, targets, criterion, steps) -> outputs`` (one batch)."""
     return _overfit
+
+
+@pytest.fixture
+def assert_same_outputs():
+    """``check(got, want, atol)``: two nets' output dicts hold the same keys, float tensors within ``atol``
+    of each other and the others equal."""
+
+    def check(got: dict, want: dict, atol: float) -> None:
+        assert set(got) == set(want)
+        for k, v in want.items():
+            if v.is_floating_point():
+                torch.testing.assert_close(got[k], v, atol=atol, rtol=0)
+            else:
+                assert torch.equal(got[k], v), k
+
+    return check

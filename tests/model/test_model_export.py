@@ -6,7 +6,7 @@ from boxmap.configs import net_kwargs
 from boxmap.model import BoxMapNet
 
 
-def test_export_small_matches_eager():
+def test_export_small_matches_eager(assert_same_outputs):
     torch.manual_seed(0)
     net = BoxMapNet(**net_kwargs("small")).eval()
     batch = torch.export.Dim("batch", min=1, max=256)
@@ -15,9 +15,4 @@ def test_export_small_matches_eager():
     x = torch.randn(3, 2, 128, 128).clamp(-1, 1)
     with torch.no_grad():
         want, got = net(x), exported(x)
-    assert set(got) == set(want)
-    for k, v in want.items():
-        if v.is_floating_point():
-            torch.testing.assert_close(got[k], v, atol=1e-5, rtol=0)
-        else:
-            assert torch.equal(got[k], v), k
+    assert_same_outputs(got, want, atol=1e-5)

@@ -20,17 +20,12 @@ def _inputs(seed: int, n: int) -> np.ndarray:
     return x
 
 
-def test_frozen_trace_matches_the_eager_net():
+def test_frozen_trace_matches_the_eager_net(assert_same_outputs):
     pred = load_predictor()  # the shipped model
     x = torch.as_tensor(_inputs(0, 1))
     with torch.inference_mode():
         want, got = pred.net(x), frozen_trace(pred.net, x)(x)
-    assert set(got) == set(want)
-    for k, v in want.items():
-        if v.is_floating_point():
-            torch.testing.assert_close(got[k], v, atol=1e-4, rtol=0)
-        else:
-            assert torch.equal(got[k], v), k
+    assert_same_outputs(got, want, atol=1e-4)
 
 
 def test_loaded_predictor_traces_batch_one_and_predicts_as_the_eager_one():
