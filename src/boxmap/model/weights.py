@@ -56,10 +56,14 @@ def frozen_trace(net: torch.nn.Module, x: torch.Tensor) -> torch.jit.ScriptModul
     rounding (``tests/model/test_traced_predictor.py``). At batch 1 on one CPU thread it is faster than the
     eager net, ``torch.export`` and ``torch.compile`` (``python -m boxmap.bench model``; docs/results.md,
     "Decision latency"), so the TorchScript path, deprecated in torch 2.13, is used, its warnings
-    silenced."""
+    silenced. It is run twice on ``x`` before it is returned, so that the first prediction it makes does
+    not pay for the executor's optimisation."""
     with warnings.catch_warnings(), torch.inference_mode():
         warnings.simplefilter("ignore", DeprecationWarning)
-        return torch.jit.freeze(torch.jit.trace(net.eval(), x, check_trace=False, strict=False))
+        frozen = torch.jit.freeze(torch.jit.trace(net.eval(), x, check_trace=False, strict=False))
+        for _ in range(2):  # TorchScript's profiling executor optimises the graph on its second run
+            frozen(x)
+        return frozen
 
 
 class Predictor:
