@@ -3,12 +3,16 @@
 
 from __future__ import annotations
 
+import math
+
+import cv2
 import numpy as np
 
 
 def box_area_np(b: np.ndarray) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    return np.clip(b[:, 2] - b[:, 0], 0, None) * np.clip(b[:, 3] - b[:, 1], 0, None)
+    # np.maximum: cheaper than np.clip
+    return np.maximum(b[:, 2] - b[:, 0], 0.0) * np.maximum(b[:, 3] - b[:, 1], 0.0)
 
 
 def intersection_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -17,7 +21,7 @@ def intersection_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
     w = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
     h = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
-    return np.clip(w, 0, None) * np.clip(h, 0, None)
+    return np.maximum(w, 0.0) * np.maximum(h, 0.0)
 
 
 def iou_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -29,9 +33,9 @@ def iou_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def box_cells(box, shape) -> tuple[slice, slice]:
     """Row and column slices of the grid cells whose centres lie in ``box`` (clipped to ``shape``)."""
-    u0, v0, u1, v1 = (float(x) for x in box)
-    c0, c1 = int(np.ceil(u0 - 0.5 - 1e-9)), int(np.ceil(u1 - 0.5 - 1e-9))
-    r0, r1 = int(np.ceil(v0 - 0.5 - 1e-9)), int(np.ceil(v1 - 0.5 - 1e-9))
+    u0, v0, u1, v1 = box.tolist() if isinstance(box, np.ndarray) else (float(x) for x in box)
+    c0, c1 = math.ceil(u0 - 0.5 - 1e-9), math.ceil(u1 - 0.5 - 1e-9)  # math.ceil: an int, cheaper than np.ceil
+    r0, r1 = math.ceil(v0 - 0.5 - 1e-9), math.ceil(v1 - 0.5 - 1e-9)
     h, w = shape
     return slice(max(r0, 0), max(min(r1, h), 0)), slice(max(c0, 0), max(min(c1, w), 0))
 
@@ -60,15 +64,42 @@ def cells_in_boxes(cells_rc, boxes) -> np.ndarray:
     return (b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])
 
 
-def _crop_sums(boxes: np.ndarray, known: np.ndarray, grow: int = 0) -> np.ndarray:
-    """Known pixels ``[N]`` of the square mask ``known [S, S]`` in each normalised box ``[N, 4]`` grown by
-    ``grow`` pixels on every side (clipped to the mask); a pixel counts when its centre lies in the box."""
+def cells_near_points(shape, points, radius: float) -> np.ndarray:
+    """``bool [H, W]``: the grid cells whose index ``(r, c)`` lies within ``radius`` (inclusive) of a point
+    of ``points [P, 2]`` (row, column; may be fractional or off the grid). Each point marks only its window
+    of ``ceil(radius) + 1`` cells on each side, all points at once: the cost grows with the points, not
+    with the grid."""
+    h, w = shape
+    near = np.zeros((h, w), bool)
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if not len(p):
+        return near
+    k = int(np.ceil(radius)) + 1
+    off = np.arange(-k, k + 2)  # floor(x) - k .. floor(x) + k + 1 holds every cell within k of x
+    rr = (np.floor(p[:, 0]).astype(np.int64)[:, None] + off)[:, :, None]  # [P, n, 1]
+    cc = (np.floor(p[:, 1]).astype(np.int64)[:, None] + off)[:, None, :]  # [P, 1, n]
+    hit = (rr - p[:, 0, None, None]) ** 2 + (cc - p[:, 1, None, None]) ** 2 <= radius**2
+    hit &= (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+    i, a, b = np.nonzero(hit)
+    near[rr[i, a, 0], cc[i, 0, b]] = True
+    return near
+
+
+def _crop_sums(boxes: np.ndarray, known: np.ndarray, grows=(0,)) -> list[np.ndarray]:
+    """Per ``grow`` of ``grows``: the known pixels ``[N]`` of the square mask ``known [S, S]`` in each
+    normalised box ``[N, 4]`` grown by ``grow`` pixels on every side (clipped to the mask); a pixel counts
+    when its centre lies in the box. One integral image (OpenCV's, faster than numpy's two cumsums;
+    docs/results.md, "Decision latency") serves every grow."""
     s = known.shape[0]
-    integral = np.pad(known.astype(np.int64).cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    integral = cv2.integral(np.ascontiguousarray(known, dtype=np.uint8))
     px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
-    x0, y0, x1, y1 = (np.clip(v, 0, s) for v in (px[:, 0] - grow, px[:, 1] - grow, px[:, 2] + grow,
-                                                 px[:, 3] + grow))
-    return integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+    out = []
+    for grow in grows:
+        x0, y0, x1, y1 = (np.clip(v, 0, s) for v in (px[:, 0] - grow, px[:, 1] - grow, px[:, 2] + grow,
+                                                     px[:, 3] + grow))
+        sums = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+        out.append(sums.astype(np.int64))
+    return out
 
 
 def _crop_sides(boxes: np.ndarray, s: int) -> tuple[np.ndarray, np.ndarray]:
@@ -82,7 +113,8 @@ def ring_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
     the square mask ``known bool [S, S]`` (the box's pixels as :func:`observed_fraction` counts them);
     ring pixels beyond the mask count as not known."""
     w, h = _crop_sides(boxes, known.shape[0])
-    ring = _crop_sums(boxes, known, grow=1) - _crop_sums(boxes, known)
+    grown, own = _crop_sums(boxes, known, grows=(1, 0))
+    ring = grown - own
     return ring / np.maximum((w + 2) * (h + 2) - w * h, 1)
 
 
@@ -90,4 +122,4 @@ def observed_fraction(boxes: np.ndarray, known: np.ndarray) -> np.ndarray:
     """Share of known pixels ``[N]`` inside each normalised box ``[N, 4]`` over the square mask
     ``known bool [S, S]``; a pixel counts when its centre lies in the box."""
     w, h = _crop_sides(boxes, known.shape[0])
-    return _crop_sums(boxes, known) / np.maximum(w * h, 1)
+    return _crop_sums(boxes, known)[0] / np.maximum(w * h, 1)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boxmap.geometry.pixel_boxes import cells_in_boxes
+from boxmap.geometry.pixel_boxes import cells_in_boxes, cells_near_points
 from boxmap.pathing import Frontier, find_frontiers, frontier_cells
 from boxmap.world.grid import UNKNOWN
 
@@ -38,16 +38,18 @@ class FrontierMemory:
         cells, when the scan ``local`` knows ``seen_share`` of its cells and ``view`` (M̂_topo ⊕ M_laser)
         shows no unknown beside them, or when a frontier of ``open_now`` passes within ``near_px`` of its
         goal (that one stands for it)."""
-        past = np.asarray(past, dtype=np.float64).reshape(-1, 2)
+        if not self.frontiers:
+            self.remembered, self.frontiers = [], list(open_now)
+            return
+        measured = cells_near_points(view.shape, past, revisit_px)
         edge = frontier_cells(view)
         now = np.concatenate([f.cells for f in open_now]).astype(np.float64) if open_now else np.zeros((0, 2))
         keep = []
         for f in self.frontiers:
             g = np.asarray(f.goal, dtype=np.float64)
-            cells = f.cells.astype(np.float64)
-            if len(past) and np.hypot(*(cells[:, None] - past[None]).transpose(2, 0, 1)).min() <= revisit_px:
-                continue
             r, c = f.cells[:, 0], f.cells[:, 1]
+            if measured[r, c].any():
+                continue
             if np.mean((local[r, c] != UNKNOWN) & ~edge[r, c]) >= seen_share:
                 continue
             if len(now) and np.abs(now - g).max(axis=1).min() <= near_px:

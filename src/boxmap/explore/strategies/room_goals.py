@@ -18,7 +18,7 @@ import numpy as np
 
 from boxmap.explore.strategies.room_visits import VisitLog
 from boxmap.explore.strategies.tours import BIG, best_tour
-from boxmap.geometry.pixel_boxes import box_cells
+from boxmap.geometry.pixel_boxes import box_cells, cells_near_points
 from boxmap.pathing import frontier_cells
 
 
@@ -80,15 +80,7 @@ class CellSearch:
         h, w = costs.shape
         self.shape = (h, w)
         self.reach = np.isfinite(costs)
-        self.fresh = np.ones((h, w), bool)
-        k = int(np.ceil(revisit_px)) + 1  # each past measurement clears only the cells near it
-        for r, c in past:
-            r0, r1 = max(int(np.floor(r)) - k, 0), min(int(np.ceil(r)) + k + 1, h)
-            c0, c1 = max(int(np.floor(c)) - k, 0), min(int(np.ceil(c)) + k + 1, w)
-            if r0 >= r1 or c0 >= c1:
-                continue
-            rr, cc = np.mgrid[r0:r1, c0:c1]
-            self.fresh[r0:r1, c0:c1] &= (rr - r) ** 2 + (cc - c) ** 2 > revisit_px**2
+        self.fresh = ~cells_near_points((h, w), past, revisit_px)
         self.tr, self.tc = float(target_uv[1]) - 0.5, float(target_uv[0]) - 0.5
         self.spent = False
 
