@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from boxmap.explore.episode import BEYOND_HOME_CANVAS_M2, Decision, EpisodeState
+from boxmap.explore.strategies.decision_info import decision_info, door_position
 from boxmap.explore.strategies.frontier_memory import (
     FrontierMemory,
     hypothesis_frontiers,
@@ -187,6 +188,7 @@ class TopoStrategy:
                 raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
         self._pred = None
         self._memory = FrontierMemory()
+        self._found = None
         self._unreachable: list[int] = []  # box ids of the rooms the last decision found out of reach
 
     # --- episode hooks ---------------------------------------------------------------------------------
@@ -222,6 +224,7 @@ class TopoStrategy:
         self._grid_bytes = int(spec.shape[0] * spec.shape[1])
         self._grid = None
         self._memory = FrontierMemory()
+        self._found = None
         self._unreachable = []
         # sealed from the plan: the map's canvas says how large the world is, not its free space
         canvas = float(spec.shape[0] * spec.shape[1]) * self._resolution ** 2
@@ -257,9 +260,11 @@ class TopoStrategy:
     def open_frontiers(self, grid: np.ndarray, unvisited=(), poses=(), range_px: float | None = None) -> list:
         """The frontiers the graph does not explain, by this strategy's ``finish_*`` settings
         (:func:`.graph_frontiers.open_frontiers`)."""
+        if self._found is None or self._found[0] is not grid:  # one search per map and decision
+            self._found = (grid, find_frontiers(grid, min_size=self.finish_min_frontier))
         return open_frontiers(self.topo, grid, min_size=self.finish_min_frontier, edge_px=self.finish_edge_px,
                               known_share=self.finish_known_share, unvisited=unvisited, poses=poses,
-                              range_px=range_px, extra=self._memory.remembered)
+                              range_px=range_px, extra=self._memory.remembered, found=self._found[1])
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:
@@ -271,6 +276,12 @@ class TopoStrategy:
 
     def decide(self, state: EpisodeState) -> Decision:
         """Steps 1-5 of the module docstring, on the maps of :mod:`.views` for ``mode``."""
+        try:
+            return self._decide(state)
+        finally:
+            self._found = None  # the frontiers found on a map in this decision: no map kept between steps
+
+    def _decide(self, state: EpisodeState) -> Decision:
         pose = state.robot.cell
         self._unreachable = []
         prev_render = self.topo.render() if self.input_mode == "graph" or self.mode != "grid" else None
@@ -286,7 +297,8 @@ class TopoStrategy:
         if self.input_mode == "occupancy":  # Hybrid's input: the accumulated map, in every mode
             self._prev_grid = state.map.grid.copy()
         self._grid = grid
-        views = decision_views(self.mode, grid, state.last_local, self.topo, self.local_frontiers,
+        render = self.topo.render()  # Ĝ_t: the decision's views and the progression's record
+        views = decision_views(self.mode, grid, state.last_local, render, self.local_frontiers,
                                self.graph_frontiers)
         if self._remembers and self.mode != "grid" and views.frontiers is not None:
             self._remember(state, views.frontiers)
@@ -294,7 +306,7 @@ class TopoStrategy:
         rooms = rooms_left(self.topo, nav, state.visited, views.visit, self.seen_share, self.exact_visited)
         n = len(nav.groups)
         cand = [g for g in range(n) if not rooms.visited[g] and not self._log.is_abandoned(rooms.boxes[g])]
-        info = self._info(inputs, pred, pose, nav, rooms.visited)
+        info = decision_info(self.topo, inputs, pred, nav, rooms.visited, render)
         if not cand:
             n_ab = sum(1 for g in range(n) if not rooms.visited[g])
             return self._finish(state, views, Decision(None, "exhausted" if n_ab else "done", info=info))
@@ -374,7 +386,7 @@ class TopoStrategy:
         elif goal.kind == "door":
             self._log.tries.append((goal.door, goal.kind))
         info.update(goal_room=g, goal_box=box, target=nav.pos[("box", box)],
-                    door=self._door_pos(nav, box), goal_kind=goal.kind)
+                    door=door_position(nav, box), goal_kind=goal.kind)
         cands = [nav.pos[("box", targets[c][0])][::-1] for c in targets]
         return Decision(goal.cell, candidates=cands, info=info, path=path)
 
@@ -420,24 +432,3 @@ class TopoStrategy:
         hiding theirs) not measured from yet, or None."""
         frontiers = self.open_frontiers(grid, unvisited, state.visited, self._range_px(state))
         return nearest_frontier(frontiers, costs, past, self.revisit_px)
-
-    def _door_pos(self, nav, box):
-        d = nav.nearest_door(box)
-        return nav.pos.get(("door", d)) if d is not None else None
-
-    def _info(self, inputs, pred, pose, nav, visited) -> dict:
-        """What the Fig. 4-like progression draws (the graph is copied: it changes at every step)."""
-        t = self.topo
-        return {
-            "kind": "topo",
-            "inputs": inputs,
-            "pred_rooms": np.asarray(pred.room_boxes, np.float32).copy(),
-            "pred_doors": np.asarray(pred.door_boxes, np.float32).copy(),
-            "rooms": {k: r.box.copy() for k, r in t.rooms.items()},
-            "doors": {k: (d.box.copy(), d.rooms, d.open) for k, d in t.doors.items()},
-            "groups": nav.groups,
-            "visited": visited,
-            "nav_pos": dict(nav.pos),
-            "nav_edges": list(nav.graph.edges()),
-            "render": t.render(),
-        }

@@ -5,24 +5,26 @@ found by looking (the next prediction puts it in the graph)."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from boxmap.explore.episode import Decision, EpisodeState
 from boxmap.explore.strategies.frontier import choose_frontier, reachable_cell
-from boxmap.geometry.pixel_boxes import box_cells
+from boxmap.geometry.pixel_boxes import box_cells, cells_in_boxes
 from boxmap.pathing import find_frontiers, frontier_rewards
 from boxmap.world.grid import UNKNOWN
 
 
-def _out_of_range(f, far: np.ndarray, range_px: float | None) -> bool:
-    """The laser ran out of range at frontier ``f``: within 3 px of ``range_px`` from every pose ``far``."""
-    if range_px is None or not len(far):
+def _out_of_range(f, far, range_px: float | None) -> bool:
+    """The laser ran out of range at frontier ``f``: within 3 px of ``range_px`` from every pose of ``far``
+    (a :class:`scipy.spatial.cKDTree` of the poses, or None when there are none)."""
+    if range_px is None or far is None:
         return False
-    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - far[None]).transpose(2, 0, 1))
-    return bool((d.min(axis=1) >= range_px - 3.0).any())
+    d, _ = far.query(f.cells.astype(np.float64), k=1)
+    return bool((d >= range_px - 3.0).any())
 
 
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
-                   unvisited=(), poses=(), range_px: float | None = None, extra=()) -> list:
+                   unvisited=(), poses=(), range_px: float | None = None, extra=(), found=None) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
     room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
     already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
@@ -33,8 +35,8 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     inside (a pose of ``poses`` in it) and spanned by the laser from anywhere inside (its diagonal within
     ``range_px``; a corridor is not) unless the laser ran out of range at it (on ``grid`` a box far from
     the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
-    it look measured whole)."""
-    frontiers = find_frontiers(grid, min_size=min_size)
+    it look measured whole). ``found``: ``find_frontiers(grid, min_size=min_size)`` when already made."""
+    frontiers = find_frontiers(grid, min_size=min_size) if found is None else found
     m = edge_px
     rooms = list(topo.rooms.values())
     boxes = np.array([r.box for r in rooms], dtype=np.float64).reshape(-1, 4)
@@ -43,6 +45,7 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     pending = np.array([np.asarray(b, dtype=np.float64) for b in unvisited]).reshape(-1, 4) \
         + np.array([-m, -m, m, m])
     far = np.array(poses, dtype=np.float64).reshape(-1, 2)
+    tree = cKDTree(far) if len(far) and range_px is not None else None  # nearest pose of a frontier cell
     known: dict[int, float] = {}  # the known share of a box, measured only for boxes holding a frontier
 
     def share(k: int) -> float:
@@ -50,34 +53,34 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
             known[k] = float((grid[box_cells(rooms[k].box, grid.shape)] != UNKNOWN).mean())
         return known[k]
 
-    def inside(uv, b: np.ndarray) -> np.ndarray:
-        return (b[:, 0] <= uv[0]) & (uv[0] < b[:, 2]) & (b[:, 1] <= uv[1]) & (uv[1] < b[:, 3])
-
     def measured_in(k: np.ndarray, f) -> bool:
         """Whether a pose lies in one of the boxes ``k`` and the laser reached all of ``f`` from it: the
         box is spanned from anywhere inside, or ``f`` lies within range of that pose."""
         if not len(far) or not len(k):
             return False
         b = boxes[k]
-        u, v = far[:, 1:2].T + 0.5, far[:, 0:1].T + 0.5
-        pose_in = (b[:, 0:1] <= u) & (u < b[:, 2:3]) & (b[:, 1:2] <= v) & (v < b[:, 3:4])  # [K, P]
+        pose_in = cells_in_boxes(far, b)  # [K, P]
         if range_px is None:
             return bool(pose_in.any())
         spanned = np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) <= range_px
-        d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - far[None]).transpose(2, 0, 1)).max(axis=0)
-        return bool((pose_in & (spanned[:, None] | (d <= range_px - 3.0)[None])).any())
+        if (pose_in & spanned[:, None]).any():
+            return True
+        pin = far[pose_in.any(axis=0)]  # only the poses inside a box can reach all of f from inside it
+        d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
+        return bool((d <= range_px - 3.0).any())
 
     def hidden(f, seen_now: bool = True) -> bool:
-        uv = (f.goal[1] + 0.5, f.goal[0] + 0.5)
-        if inside(uv, pending).any():
+        if cells_in_boxes([f.goal], pending).any():
             return True
+        in_box = cells_in_boxes([f.goal], boxes)[:, 0]
         if not seen_now:
-            return measured_in(np.nonzero(inside(uv, boxes))[0], f) and not _out_of_range(f, far, range_px)
-        if (exact & inside(uv, boxes)).any():
+            return measured_in(np.nonzero(in_box)[0], f) and not _out_of_range(f, tree, range_px)
+        if (exact & in_box).any():
             return True
-        if _out_of_range(f, far, range_px):
+        if _out_of_range(f, tree, range_px):
             return False
-        return any(share(int(k)) >= known_share for k in np.nonzero(~exact & inside(uv, inner))[0])
+        deep = ~exact & cells_in_boxes([f.goal], inner)[:, 0]
+        return any(share(int(k)) >= known_share for k in np.nonzero(deep)[0])
 
     return [f for f in frontiers if not hidden(f)] + [f for f in extra if not hidden(f, False)]
 

@@ -16,11 +16,12 @@ from boxmap.geometry.pixel_boxes import box_cells, cells_in_boxes, iou_np
 from boxmap.world.grid import FREE
 
 
-def boxes_visited(boxes: list[np.ndarray], poses, grid: np.ndarray | None, seen_share: float) -> list[bool]:
-    """Per box of one room: measured from inside it, or (the room entered) seen for ``seen_share``."""
-    inside = cells_in_boxes(poses, boxes).any(axis=1).tolist()
+def boxes_visited(boxes: list[np.ndarray], inside: list[bool], grid: np.ndarray | None,
+                  seen_share: float) -> list[bool]:
+    """Per box of one room: measured from inside it (``inside``), or (the room entered) seen for
+    ``seen_share``."""
     if not any(inside) or grid is None or seen_share >= 1:
-        return inside
+        return list(inside)
     out = []
     for b, v in zip(boxes, inside, strict=True):
         if not v:
@@ -44,9 +45,12 @@ class RoomsLeft:
 
 def rooms_left(topo, nav, poses, grid: np.ndarray, seen_share: float, exact_visited: bool) -> RoomsLeft:
     """What is left of each room of ``nav`` (see the module docstring) after the measurements at ``poses``."""
+    ids = [k for grp in nav.groups for k in grp]
+    inside = dict(zip(ids, cells_in_boxes(poses, [topo.rooms[k].box for k in ids]).any(axis=1).tolist(),
+                      strict=True))  # every box against every pose at once
     box_seen = {}
     for grp in nav.groups:
-        flags = boxes_visited([topo.rooms[k].box for k in grp], poses, grid, seen_share)
+        flags = boxes_visited([topo.rooms[k].box for k in grp], [inside[k] for k in grp], grid, seen_share)
         if exact_visited:  # measured whole: a measurement inside shows nothing new
             flags = [f or topo.rooms[k].exact for f, k in zip(flags, grp, strict=True)]
         box_seen.update(zip(grp, flags, strict=True))

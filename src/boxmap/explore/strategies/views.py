@@ -68,13 +68,14 @@ def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_ren
     return UpdateViews(both if refine_view == "merged" else local, both if check_view == "merged" else local)
 
 
-def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, topo,
+def decision_views(mode: str, grid: np.ndarray | None, local: np.ndarray, render: np.ndarray,
                    local_frontiers: bool, graph_frontiers: bool) -> DecisionViews:
-    """The maps of the decision in ``mode`` (``topo``: Ĝ_t, after the update; ``grid``: the accumulated map,
-    read in ``grid`` mode only). ``graph_frontiers``: in ``paper``/``compact`` the open, tour and finishing
-    frontiers are those of M̂_topo ⊕ M_laser (the scan's free space the graph does not explain)."""
+    """The maps of the decision in ``mode`` (``render``: Ĝ_t rendered, after the update, not written to;
+    ``grid``: the accumulated map, read in ``grid`` mode only). ``graph_frontiers``: in ``paper``/``compact``
+    the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (the scan's free space the graph
+    does not explain)."""
     if mode == "grid":
         return DecisionViews(grid, grid, grid, grid)
-    now = merged(topo.render(), local)
+    now = merged(render, local)
     return DecisionViews(None, now if graph_frontiers else None, now if local_frontiers else None,
                          now if mode == "compact" else None)
