@@ -13,10 +13,11 @@ NO_EDGE = -(2**31)
 
 
 @nb.njit(cache=True)
-def _best_boundary(occ, free, edge, lo, hi, axis, outward, m, min_share, min_seen):  # pragma: no cover
+def _best_boundary(g, edge, lo, hi, axis, outward, m, min_share, min_seen):  # pragma: no cover
     """The boundary of :func:`snap_box`'s edge search (compiled; the rows ``lo:hi`` of a vertical edge,
-    ``axis`` 0, or the columns of a horizontal one), or :data:`NO_EDGE`; ``min_seen`` < 0: None."""
-    lim = occ.shape[1] if axis == 0 else occ.shape[0]
+    ``axis`` 0, or the columns of a horizontal one), or :data:`NO_EDGE`; ``min_seen`` < 0: None. ``g``: the
+    occupancy codes, read only along the edge (no whole-grid masks per box)."""
+    lim = g.shape[1] if axis == 0 else g.shape[0]
     top, have, score = NO_EDGE, False, min_share
     e = int(round(edge))
     for k in range(e - m, e + m + 1):
@@ -26,9 +27,10 @@ def _best_boundary(occ, free, edge, lo, hi, axis, outward, m, min_share, min_see
         hits, seen = 0, 0
         for i in range(lo, hi):
             if axis == 0:
-                o_w, f_w, f_i = occ[i, wall], free[i, wall], free[i, inner]
+                c_w, c_i = g[i, wall], g[i, inner]
             else:
-                o_w, f_w, f_i = occ[wall, i], free[wall, i], free[inner, i]
+                c_w, c_i = g[wall, i], g[inner, i]
+            o_w, f_w, f_i = c_w == OCCUPIED, c_w == FREE, c_i == FREE
             if f_i:
                 if o_w:
                     hits += 1
@@ -65,14 +67,13 @@ def snap_box(
     h, w = g.shape
     orig = np.asarray(box, dtype=np.float64)
     b = orig.copy()
-    occ, free = g == OCCUPIED, g == FREE
     m = int(snap_px)
 
     def best(edge, lo, hi, axis, outward):
         lo, hi = max(lo, 0), min(hi, h if axis == 0 else w)
         if hi - lo < 2:
             return None
-        k = _best_boundary(occ, free, float(edge), lo, hi, axis, outward, m, float(min_share),
+        k = _best_boundary(g, float(edge), lo, hi, axis, outward, m, float(min_share),
                            -1.0 if min_seen is None else float(min_seen))
         return None if k == NO_EDGE else k
 

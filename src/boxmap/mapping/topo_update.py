@@ -178,21 +178,15 @@ def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.nd
     """Drop the unmatched stored boxes the crop saw or a new box overrides, and stored boxes the map now
     contradicts."""
     new_boxes = np.array([g.rooms[k].box for k in touched]).reshape(-1, 4)
-    for k in old_ids:
-        if k in touched:
-            continue
-        b = g.rooms[k].box
-        area = max(float(box_area_np(b)[0]), 1e-9)
-        vis = float(intersection_np(b, win)[0, 0]) / area
-        drop = vis >= g.forget_visible
-        if g.rooms[k].exact:
-            drop = False  # measured whole: only the map can take it back (contradicted, below)
-        elif not drop and len(new_boxes):
-            inter = intersection_np(b, new_boxes)[0]
-            seen_area = float(intersection_np(b, win)[0, 0])
-            smaller = np.minimum(seen_area, box_area_np(new_boxes))
-            drop = bool(((inter >= 0.5 * smaller) & (smaller > 0)).any())
-        if drop:
+    ids = [k for k in old_ids if k not in touched]
+    boxes = np.array([g.rooms[k].box for k in ids], dtype=np.float64).reshape(-1, 4)
+    seen = intersection_np(boxes, win)[:, 0]
+    drop = seen / np.maximum(box_area_np(boxes), 1e-9) >= g.forget_visible
+    if len(new_boxes):  # a new box covers half of the smaller of it and the stored box's part in view
+        smaller = np.minimum(seen[:, None], box_area_np(new_boxes)[None])
+        drop |= ((intersection_np(boxes, new_boxes) >= 0.5 * smaller) & (smaller > 0)).any(axis=1)
+    for k, d in zip(ids, drop, strict=True):
+        if d and not g.rooms[k].exact:  # measured whole: only the map can take it back (below)
             del g.rooms[k]
     if check_map is not None:  # the map grows: stored boxes it now contradicts go
         for k in [k for k, r in g.rooms.items() if g.contradicted(r.box, check_map)]:
