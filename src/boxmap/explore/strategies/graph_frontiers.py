@@ -23,6 +23,23 @@ def _out_of_range(f, far, range_px: float | None) -> bool:
     return bool((d >= range_px - 3.0).any())
 
 
+def _measured_in(f, b: np.ndarray, far: np.ndarray, range_px: float | None) -> bool:
+    """Whether a pose of ``far [P, 2]`` lies in one of the boxes ``b [K, 4]`` and the laser reached all of
+    frontier ``f`` from it: the box is spanned from anywhere inside, or ``f`` lies within range of that
+    pose."""
+    if not len(far) or not len(b):
+        return False
+    pose_in = cells_in_boxes(far, b)  # [K, P]
+    if range_px is None:
+        return bool(pose_in.any())
+    spanned = np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) <= range_px
+    if (pose_in & spanned[:, None]).any():
+        return True
+    pin = far[pose_in.any(axis=0)]  # only the poses inside a box can reach all of f from inside it
+    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
+    return bool((d <= range_px - 3.0).any())
+
+
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
                    unvisited=(), poses=(), range_px: float | None = None, extra=(), found=None) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
@@ -53,36 +70,22 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
             known[k] = float((grid[box_cells(rooms[k].box, grid.shape)] != UNKNOWN).mean())
         return known[k]
 
-    def measured_in(k: np.ndarray, f) -> bool:
-        """Whether a pose lies in one of the boxes ``k`` and the laser reached all of ``f`` from it: the
-        box is spanned from anywhere inside, or ``f`` lies within range of that pose."""
-        if not len(far) or not len(k):
-            return False
-        b = boxes[k]
-        pose_in = cells_in_boxes(far, b)  # [K, P]
-        if range_px is None:
-            return bool(pose_in.any())
-        spanned = np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) <= range_px
-        if (pose_in & spanned[:, None]).any():
-            return True
-        pin = far[pose_in.any(axis=0)]  # only the poses inside a box can reach all of f from inside it
-        d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
-        return bool((d <= range_px - 3.0).any())
+    def kept(fs, seen_now: bool) -> list:
+        goals = [f.goal for f in fs]  # every frontier against every box at once: [boxes, frontiers]
+        pend, in_box, deep = (cells_in_boxes(goals, b) for b in (pending, boxes, inner))
+        return [f for i, f in enumerate(fs)
+                if not pend[:, i].any() and not hidden(f, seen_now, in_box[:, i], deep[:, i] & ~exact)]
 
-    def hidden(f, seen_now: bool = True) -> bool:
-        if cells_in_boxes([f.goal], pending).any():
-            return True
-        in_box = cells_in_boxes([f.goal], boxes)[:, 0]
+    def hidden(f, seen_now: bool, in_box: np.ndarray, deep: np.ndarray) -> bool:
         if not seen_now:
-            return measured_in(np.nonzero(in_box)[0], f) and not _out_of_range(f, tree, range_px)
+            return _measured_in(f, boxes[in_box], far, range_px) and not _out_of_range(f, tree, range_px)
         if (exact & in_box).any():
             return True
         if _out_of_range(f, tree, range_px):
             return False
-        deep = ~exact & cells_in_boxes([f.goal], inner)[:, 0]
         return any(share(int(k)) >= known_share for k in np.nonzero(deep)[0])
 
-    return [f for f in frontiers if not hidden(f)] + [f for f in extra if not hidden(f, False)]
+    return kept(frontiers, True) + kept(extra, False)
 
 
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:
