@@ -23,6 +23,7 @@ from boxmap.pathing import (
     octile_distance,
     traversable_mask,
 )
+from boxmap.pathing.search import DC, DR, STEP, _push, offsets, padded, search
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 SQ2 = math.sqrt(2.0)
@@ -154,6 +155,40 @@ def test_dijkstra_costs_match_networkx(g):
     assert (path is None) == (not np.isfinite(costs[t]))
     if path is not None:
         assert path.cost == pytest.approx(costs[t], abs=1e-9)
+
+
+def _heap_costs(mask: np.ndarray, s) -> np.ndarray:
+    """The heap search's whole-mask Dijkstra (what the bucket queue of ``dijkstra_costs`` replaces)."""
+    fm, Wp, cost = padded(mask, None)
+    g, _, _ = search(fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)
+    return g.reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
+
+
+@HYP
+@given(grids)
+def test_dijkstra_bucket_queue_gives_the_heaps_costs_bit_for_bit(g):
+    mask, rng = random_mask(*g)
+    s = random_cell(rng, mask.shape)
+    mask[s] = True
+    np.testing.assert_array_equal(dijkstra_costs(mask, s), _heap_costs(mask, s))
+
+
+def test_dijkstra_bucket_queue_on_large_mazes_and_open_space():
+    """Long paths (costs in the hundreds: many bucket cycles, the buffers grown) on the benchmark maze and
+    an open square, where most cells are reached by several equal-cost moves."""
+    for mask, s in ((maze_map(256, seed=1) == FREE, None), (np.ones((300, 300), bool), (150, 7))):
+        s = s or tuple(np.argwhere(mask)[0])
+        costs = dijkstra_costs(mask, s)
+        assert np.isfinite(costs).sum() > 0.5 * mask.sum() and np.nanmax(costs[np.isfinite(costs)]) > 100
+        np.testing.assert_array_equal(costs, _heap_costs(mask, s))
+
+
+def test_bucket_push_grows_the_buffer_and_keeps_every_entry():
+    buckets, sizes = np.empty((3, 2), dtype=np.int64), np.zeros(3, dtype=np.int64)
+    for v in range(7):
+        buckets = _push(buckets, sizes, v % 2, v)
+    assert buckets.shape[1] >= 4 and list(sizes) == [4, 3, 0]
+    assert list(buckets[0, :4]) == [0, 2, 4, 6] and list(buckets[1, :3]) == [1, 3, 5]
 
 
 def test_dijkstra_blocked_start_gives_inf():

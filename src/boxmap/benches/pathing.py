@@ -139,13 +139,32 @@ def _mcp_query(mask: np.ndarray, start, goal):
     return run_mcp
 
 
+def _time_whole_map(mask: np.ndarray, start, repeats: int) -> tuple[float, float]:
+    """Median milliseconds of the whole-map costs from ``start``: :func:`dijkstra_costs` (bucket queue) and
+    the heap search it replaces; raises when the two differ."""
+    from boxmap.pathing.search import DC, DR, STEP, offsets, padded, search
+
+    fm, Wp, cost = padded(mask, None)
+    s = (start[0] + 1) * Wp + start[1] + 1
+
+    def heap():
+        return search(fm, Wp, s, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)[0]
+
+    ref = heap().reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
+    if not np.array_equal(ref, dijkstra_costs(mask, start)):  # pragma: no cover - tests hold it
+        raise RuntimeError("bucket-queue and heap costs differ")
+    return _median_ms(lambda: dijkstra_costs(mask, start), repeats), _median_ms(heap, repeats)
+
+
 def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networkx: bool = True) -> dict:
     """Median wall time of one far query: our :func:`astar` vs ``MCP_Geometric`` (and networkx A*).
 
     Returns a dict with ``astar_ms`` (full :func:`astar` call on the occupancy grid), ``astar_mask_ms`` (the
     core on a prepared mask), ``mcp_geometric_ms`` (construction + ``find_costs`` + ``traceback``),
-    ``ratio_mcp_over_astar``, both path costs and steps, ``networkx_ms`` (one run, graph build excluded;
-    ``None`` when skipped), the query and the map size.
+    ``ratio_mcp_over_astar``, ``dijkstra_costs_ms`` (the whole-map costs from the start: the bucket queue of
+    :func:`dijkstra_costs`) beside ``dijkstra_heap_ms`` (the same costs from the heap search) and their
+    ratio, both path costs and steps, ``networkx_ms`` (one run, graph build excluded; ``None`` when
+    skipped), the query and the map size.
     """
     occ = maze_map(size, seed)
     mask = traversable_mask(occ)
@@ -162,6 +181,7 @@ def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networ
     astar_ms = _median_ms(lambda: astar(occ, start, goal), repeats)
     astar_mask_ms = _median_ms(lambda: astar_mask(mask, start, goal), repeats)
     mcp_ms = _median_ms(run_mcp, repeats)
+    whole_ms, heap_ms = _time_whole_map(mask, start, repeats)
     nx_ms, nx_cost = _time_networkx(mask, start, goal) if include_networkx else (None, None)
 
     return {
@@ -175,6 +195,9 @@ def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networ
         "astar_mask_ms": astar_mask_ms,
         "mcp_geometric_ms": mcp_ms,
         "ratio_mcp_over_astar": mcp_ms / astar_ms,
+        "dijkstra_costs_ms": whole_ms,
+        "dijkstra_heap_ms": heap_ms,
+        "ratio_heap_over_bucket": heap_ms / whole_ms,
         "path_cost_astar": float(path.cost),
         "path_cost_mcp": mcp_cost,
         "path_steps_astar": path.steps,

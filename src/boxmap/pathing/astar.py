@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from boxmap.pathing.search import DC, DR, SQRT2, STEP, astar_core, offsets, padded, search
+from boxmap.pathing.search import DC, DR, SQRT2, STEP, astar_core, offsets, padded, search, unit_costs
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 __all__ = [
@@ -278,9 +278,11 @@ def dijkstra_costs(mask, start_rc, *, cost_map=None) -> np.ndarray:
     if not m[s]:
         return np.full(m.shape, np.inf)
     fm, Wp, cost = padded(m, cm)
-    g, _, _ = search(
-        fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, cm is not None, 0.0, offsets(Wp), DR, DC, STEP
-    )
+    start = (s[0] + 1) * Wp + s[1] + 1
+    if cm is None:  # the bucket queue: same costs as the heap's, faster (python -m boxmap.bench pathing)
+        g = unit_costs(fm, Wp, start, offsets(Wp), STEP)
+    else:
+        g, _, _ = search(fm, Wp, start, -1, cost, True, 0.0, offsets(Wp), DR, DC, STEP)
     return g.reshape(m.shape[0] + 2, Wp)[1:-1, 1:-1].copy()
 
 

@@ -1,5 +1,5 @@
 """The numba core of :mod:`boxmap.pathing.astar`: A* / Dijkstra on a padded, flattened mask with an
-array-based decrease-key binary heap.
+array-based decrease-key binary heap, and a bucket-queue Dijkstra for the unit move lengths.
 
 The mask is padded with a ring of False cells and flattened (row length ``Wp``), so neighbours need no
 bounds checks; cells are linear indices into it. Moves, costs and the heuristic are those of
@@ -172,6 +172,69 @@ def search(fmask, Wp, s, goal, cost, use_cost, hscale, off_arr, dr_arr, dc_arr, 
                     hv = hh[i]
                     _sift_up(hf, hh, hn, pos, i, gv + hv, hv, v)
     return g, parent, found
+
+
+@nb.njit(cache=True)
+def _push(buckets, sizes, b, v):
+    """Append cell ``v`` to bucket ``b`` of ``buckets [3, cap]``, doubling the capacity when full."""
+    if sizes[b] == buckets.shape[1]:
+        grown = np.empty((3, 2 * buckets.shape[1]), dtype=np.int64)
+        grown[:, : buckets.shape[1]] = buckets
+        buckets = grown
+    buckets[b, sizes[b]] = v
+    sizes[b] += 1
+    return buckets
+
+
+@nb.njit(cache=True)
+def unit_costs(fmask, Wp, s, off_arr, step_arr):
+    """Dijkstra over the whole padded flat mask from ``s`` with the unit move lengths ``step_arr`` (1 and
+    sqrt 2; ``fmask[s]`` True): ``g``, flat and padded, equal to :func:`search`'s with ``goal < 0``.
+
+    A bucket queue instead of the heap (Dial's algorithm with buckets one pixel wide): every move is at
+    least 1 long, so a cell whose cost lies in the lowest bucket ``[b, b + 1)`` cannot be improved by
+    another cell of that bucket and is final when taken, in any order; a move is under 2 long, so three
+    cyclic buckets hold every open cell. Each cost is the same minimum over the same sums as the heap's, so
+    the result is identical, at O(1) per queue operation. Stale entries (a cell improved into an earlier
+    bucket, or already final) are skipped.
+
+    Long because numba: the buckets and the relaxation of the 8 moves stay in this loop, as in
+    :func:`search`."""
+    n = fmask.shape[0]
+    g = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    buckets = np.empty((3, 64 + n // 8), dtype=np.int64)
+    sizes = np.zeros(3, dtype=np.int64)
+    g[s] = 0.0
+    buckets = _push(buckets, sizes, 0, s)
+    b = 0
+    idle = 0  # consecutive empty buckets: three end the search
+    while idle < 3:
+        i = b % 3
+        if sizes[i] == 0:
+            idle += 1
+            b += 1
+            continue
+        idle = 0
+        sizes[i] -= 1
+        u = buckets[i, sizes[i]]
+        if done[u] or int(math.floor(g[u])) != b:
+            continue
+        done[u] = True
+        gu = g[u]
+        ortho0 = fmask[u + off_arr[0]]
+        ortho1 = fmask[u + off_arr[1]]
+        ortho2 = fmask[u + off_arr[2]]
+        ortho3 = fmask[u + off_arr[3]]
+        for k in range(8):
+            v = u + off_arr[k]
+            if done[v] or not _may_step(fmask, v, k, ortho0, ortho1, ortho2, ortho3):
+                continue
+            gv = gu + step_arr[k]
+            if gv < g[v]:
+                g[v] = gv
+                buckets = _push(buckets, sizes, int(math.floor(gv)) % 3, v)
+    return g
 
 
 @nb.njit(cache=True)
