@@ -82,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--strategies", nargs="+", default=["greedy", "frontier"])
     e.add_argument("--mode", default="paper", help="graph strategies' mode (paper | compact | grid)")
     e.add_argument("--seed", type=int, default=0, help="episode seed (start cell)")
+    e.add_argument("--repeats", type=cli.positive_int, default=3,
+                   help="timed runs of each episode; the run of median ms per update is reported")
     return p
 
 
@@ -126,7 +128,7 @@ def run_explore(args: argparse.Namespace) -> dict:
     if args.plan:
         plan = read_world(args.plan)
         worlds[world_name(args.plan, plan)] = as_world(plan)
-    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed)
+    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed, repeats=args.repeats)
 
 
 def run_sim(args: argparse.Namespace) -> dict:

@@ -101,7 +101,7 @@ def test_world_files_skip_the_images_a_map_names(tmp_path):
 def test_bench_explore_prints_json_with_sizes_and_timings(tmp_path, capsys):
     plan = tmp_path / "office.json"
     write_plan(office_plan(0, 12), plan)
-    assert bench_main(["explore", "--plan", str(plan), "--strategies", "frontier"]) == 0
+    assert bench_main(["explore", "--plan", str(plan), "--strategies", "frontier", "--repeats", "2"]) == 0
     out = json.loads(capsys.readouterr().out)
     worlds = out["worlds"]
     assert list(worlds)[0] == "generated-5-rooms" and len(worlds) == 2
@@ -112,6 +112,7 @@ def test_bench_explore_prints_json_with_sizes_and_timings(tmp_path, capsys):
         row = w["frontier"]
         assert row["ms_per_update"] > 0 and row["ms_per_step"] > 0 and row["updates"] >= 1
         assert row["stop_reason"] == "done"
+        assert len(row["ms_per_update_runs"]) == 2 and row["ms_per_update"] in row["ms_per_update_runs"]
     assert out["ratio_ms_per_update"]["frontier"]["generated-5-rooms"] == pytest.approx(1.0)
 
 
