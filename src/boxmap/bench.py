@@ -83,7 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--mode", default="paper", help="graph strategies' mode (paper | compact | grid)")
     e.add_argument("--seed", type=int, default=0, help="episode seed (start cell)")
     e.add_argument("--repeats", type=cli.positive_int, default=3,
-                   help="timed runs of each episode; the run of median ms per update is reported")
+                   help="timed runs of each episode at least; the run of median ms per update is reported")
+    e.add_argument("--min-seconds", type=float, default=2.0,
+                   help="run each episode again until its runs add up to this (a short one is timed often)")
     return p
 
 
@@ -128,7 +130,8 @@ def run_explore(args: argparse.Namespace) -> dict:
     if args.plan:
         plan = read_world(args.plan)
         worlds[world_name(args.plan, plan)] = as_world(plan)
-    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed, repeats=args.repeats)
+    return bench_explore(worlds, tuple(args.strategies), args.mode, args.seed, repeats=args.repeats,
+                         min_seconds=args.min_seconds)
 
 
 def run_sim(args: argparse.Namespace) -> dict:

@@ -101,7 +101,8 @@ def test_world_files_skip_the_images_a_map_names(tmp_path):
 def test_bench_explore_prints_json_with_sizes_and_timings(tmp_path, capsys):
     plan = tmp_path / "office.json"
     write_plan(office_plan(0, 12), plan)
-    assert bench_main(["explore", "--plan", str(plan), "--strategies", "frontier", "--repeats", "2"]) == 0
+    assert bench_main(["explore", "--plan", str(plan), "--strategies", "frontier", "--repeats", "2",
+                       "--min-seconds", "0"]) == 0
     out = json.loads(capsys.readouterr().out)
     worlds = out["worlds"]
     assert list(worlds)[0] == "generated-5-rooms" and len(worlds) == 2

@@ -1,6 +1,7 @@
 """Exploration cost against world size: milliseconds per update and per step of whole episodes.
 
-Each world is explored ``repeats`` times per strategy, the median run reported (after a short warm-up
+Each world is explored at least ``repeats`` times per strategy, and again until the runs add up to
+``min_seconds`` (a short episode is timed many times), the median run reported (after a short warm-up
 episode on it: numba compiles, torch allocates), with the settings of ``conf/``
 (:func:`boxmap.explore.settings.conf_settings`), the evaluation's caps (scaled with the world's size,
 :meth:`~boxmap.explore.episode.ExploreConfig.for_world`) and one torch
@@ -65,11 +66,13 @@ def _episode(world, name: str, predictor, mode: str | None, seed: int, explore: 
 
 
 def bench_explore(worlds: dict, strategies=("greedy", "frontier"), mode: str = "paper", seed: int = 0,
-                  weights=None, explore: dict | None = None, repeats: int = 3) -> dict:
+                  weights=None, explore: dict | None = None, repeats: int = 3, min_seconds: float = 2.0,
+                  max_runs: int = 50) -> dict:
     """``{world: {**world_size, strategy: {FIELDS...}}}`` and, per strategy, ``ratio_ms_per_update``: each
-    world's ms per update over the first world's (the reference, timed in the same run). Each episode runs
-    ``repeats`` times (the same episode: it is deterministic); the run of median ``ms_per_update`` is
-    reported, with every run's in ``ms_per_update_runs``."""
+    world's ms per update over the first world's (the reference, timed in the same run). Each episode (the
+    same one each time: it is deterministic) runs at least ``repeats`` times and until its runs add up to
+    ``min_seconds`` (at most ``max_runs``); the run of median ``ms_per_update`` is reported, with every
+    run's in ``ms_per_update_runs``."""
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats!r}")
     threads = torch.get_num_threads()
@@ -85,14 +88,18 @@ def bench_explore(worlds: dict, strategies=("greedy", "frontier"), mode: str = "
                 p = predictor if s in NEEDS_MODEL else None
                 warm = {**explore, "max_updates": 2, "scale_caps": False}
                 _episode(world, s, p, mode, seed, warm)  # numba compiles, torch allocates
-                runs = sorted((_episode(world, s, p, mode, seed, explore) for _ in range(repeats)),
-                              key=lambda r: r["ms_per_update"])
+                runs = []
+                while len(runs) < repeats or (sum(r["wall_s"] for r in runs) < min_seconds
+                                              and len(runs) < max_runs):
+                    runs.append(_episode(world, s, p, mode, seed, explore))
+                runs.sort(key=lambda r: r["ms_per_update"])
                 row[s] = {**runs[len(runs) // 2], "ms_per_update_runs": [r["ms_per_update"] for r in runs]}
             out[wname] = row
         ref = next(iter(out.values()), None)
         ratios = {s: {w: r[s]["ms_per_update"] / ref[s]["ms_per_update"] for w, r in out.items()}
                   for s in strategies} if ref else {}
-        return {"mode": mode, "seed": seed, "threads": 1, "repeats": repeats, "worlds": out,
+        return {"mode": mode, "seed": seed, "threads": 1, "repeats": repeats, "min_seconds": min_seconds,
+                "worlds": out,
                 "ratio_ms_per_update": ratios}
     finally:
         torch.set_num_threads(threads)
