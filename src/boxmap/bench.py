@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--threads", type=int, default=2, help="torch threads of the training steps")
     d.add_argument("--model", default="small", help="model config (conf/model) of the training steps")
     g = add("decide", "ms per update from scan to goal of the graph strategies, by part (1 torch thread)")
-    g.add_argument("--strategies", nargs="+", default=["greedy", "rh"])
+    g.add_argument("--strategies", nargs="+", default=["greedy", "rh"], help="graph strategies to time")
     g.add_argument("--modes", nargs="+", default=["paper", "compact", "grid"], help="graph strategy modes")
     g.add_argument("--models", nargs="+", default=["small", "paper"],
                    help="small: the shipped weights; another conf/model name: an untrained net, timing only")
@@ -79,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--plan", help="plan file or occupancy map (ROS map_server YAML) to time beside the "
                    "reference plan")
     e.add_argument("--rooms", type=int, default=5, help="rooms of the generated reference plan (seed 0)")
-    e.add_argument("--strategies", nargs="+", default=["greedy", "frontier"])
+    e.add_argument("--strategies", nargs="+", default=["greedy", "frontier"],
+                   help="strategies to time (conf/strategy/ names)")
     e.add_argument("--mode", default="paper", help="graph strategies' mode (paper | compact | grid)")
     e.add_argument("--seed", type=int, default=0, help="episode seed (start cell)")
     e.add_argument("--repeats", type=cli.positive_int, default=3,

@@ -36,7 +36,7 @@ def _held_out_args(p: argparse.ArgumentParser, plans: bool = True, crops: int = 
 def build_parser() -> argparse.ArgumentParser:
     p = cli.parser("python -m boxmap.predict", "Export, inspect, score or picture BoxMap model weights.")
     sub = p.add_subparsers(dest="cmd", required=True)
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = cli.HelpFormatter
     e = sub.add_parser("export", help="weights-only file from a Lightning checkpoint", formatter_class=fmt)
     e.add_argument("ckpt", help="Lightning checkpoint (.ckpt)")
     e.add_argument("--out", required=True, help="output weights file (.pt)")
