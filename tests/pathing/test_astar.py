@@ -136,6 +136,13 @@ def test_cost_map_inf_blocks():
         astar_mask(mask, (1, 0), (1, 4), cost_map=np.ones((2, 5)))
 
 
+def _heap_costs(mask: np.ndarray, s) -> np.ndarray:
+    """The heap search's whole-mask Dijkstra (what the bucket queue of ``dijkstra_costs`` replaces)."""
+    fm, Wp, cost = padded(mask, None)
+    g, _, _ = search(fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)
+    return g.reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
+
+
 @HYP
 @given(grids)
 def test_dijkstra_costs_match_networkx(g):
@@ -149,28 +156,13 @@ def test_dijkstra_costs_match_networkx(g):
     for (r, c), d in ref.items():
         expected[r, c] = d
     np.testing.assert_allclose(costs, expected, atol=1e-9)
+    np.testing.assert_array_equal(costs, _heap_costs(mask, s))  # the bucket queue: the heap's, bit for bit
     # the goal cost of A* is the Dijkstra cost
     t = random_cell(rng, mask.shape)
     path = astar_mask(mask, s, t)
     assert (path is None) == (not np.isfinite(costs[t]))
     if path is not None:
         assert path.cost == pytest.approx(costs[t], abs=1e-9)
-
-
-def _heap_costs(mask: np.ndarray, s) -> np.ndarray:
-    """The heap search's whole-mask Dijkstra (what the bucket queue of ``dijkstra_costs`` replaces)."""
-    fm, Wp, cost = padded(mask, None)
-    g, _, _ = search(fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)
-    return g.reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
-
-
-@HYP
-@given(grids)
-def test_dijkstra_bucket_queue_gives_the_heaps_costs_bit_for_bit(g):
-    mask, rng = random_mask(*g)
-    s = random_cell(rng, mask.shape)
-    mask[s] = True
-    np.testing.assert_array_equal(dijkstra_costs(mask, s), _heap_costs(mask, s))
 
 
 def test_dijkstra_bucket_queue_on_large_mazes_and_open_space():
