@@ -76,3 +76,27 @@ def test_frontiers_only_a_predicted_room_explains_are_remembered_and_open_once_i
 
     assert left([entered, predicted], [predicted]) == []  # hidden while the room is still to visit
     assert left([entered], []) == [in_predicted]  # the prediction dropped the room: open again
+
+
+def test_the_fringe_rule_explains_a_strip_beside_a_measured_room_and_nothing_else():
+    """``fringe_px``: a frontier just outside a box a measurement was taken in, and seen from there, is
+    explained; one beyond ``fringe_px``, one beside a box nobody measured in, or one out of the laser's range
+    of the pose inside stays open; off at 0."""
+    topo = TopoGraph((100, 120))
+    topo.add_room([10, 10, 50, 40])  # x 10-50, y 10-40 (u, v = column, row)
+    topo.add_room([70, 10, 110, 40])  # no measurement inside
+    grid = np.full((100, 120), FREE, np.uint8)
+    strip = _frontier([[42, 20 + i] for i in range(5)])  # rows just below the first box's edge (v = 40)
+    beyond = _frontier([[50, 20 + i] for i in range(5)])  # 10 px below it
+    other = _frontier([[42, 80 + i] for i in range(5)])  # just below the second box
+    pose = (25, 25)
+
+    def left(fringe_px, range_px=60.0):
+        fs = open_frontiers(topo, grid, min_size=3, edge_px=0.0, known_share=0.95, poses=[pose],
+                            range_px=range_px, extra=[strip, beyond, other], fringe_px=fringe_px)
+        return sorted((int(f.goal[0]), int(f.goal[1])) for f in fs)
+
+    everything = sorted((int(f.goal[0]), int(f.goal[1])) for f in (strip, beyond, other))
+    assert left(0.0) == everything
+    assert left(3.0) == sorted((int(f.goal[0]), int(f.goal[1])) for f in (beyond, other))
+    assert left(3.0, range_px=15.0) == everything  # the strip lies beyond the laser's reach from the pose

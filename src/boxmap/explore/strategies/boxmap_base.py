@@ -131,6 +131,10 @@ class TopoStrategy:
     (exact rooms always): a box the network drew over unseen space does not end the exploration."""
     finish_edge_px: float = 0.0
     """Frontiers this far inside the edge of a room box not measured whole still count."""
+    finish_fringe_px: float = 0.0
+    """A frontier within this many pixels of a room box measured from inside, every cell of it within
+    range of a pose in that box, is explained: the free strip between a curved or slanted wall and the
+    box's edge, which the next scan forgets (0: off; docs/own_maps_exploration.md, "Not met")."""
     final_refine: bool = True
     """The final map is the graph checked once against the whole accumulated map
     (:meth:`boxmap.mapping.topo.TopoGraph.consolidated`): rooms seen whole become exact, measured openings
@@ -264,7 +268,8 @@ class TopoStrategy:
             self._found = (grid, find_frontiers(grid, min_size=self.finish_min_frontier))
         return open_frontiers(self.topo, grid, min_size=self.finish_min_frontier, edge_px=self.finish_edge_px,
                               known_share=self.finish_known_share, unvisited=unvisited, poses=poses,
-                              range_px=range_px, extra=self._memory.remembered, found=self._found[1])
+                              range_px=range_px, extra=self._memory.remembered, found=self._found[1],
+                              fringe_px=self.finish_fringe_px)
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:

@@ -40,8 +40,25 @@ def _measured_in(f, b: np.ndarray, far: np.ndarray, range_px: float | None) -> b
     return bool((d <= range_px - 3.0).any())
 
 
+def _on_fringe(f, boxes: np.ndarray, far: np.ndarray, range_px: float | None, fringe_px: float) -> bool:
+    """Whether frontier ``f``'s goal lies within ``fringe_px`` of a box of ``boxes [N, 4]`` that a pose of
+    ``far [P, 2]`` lies in, and every cell of ``f`` lies within ``range_px - 3`` of one such pose: the laser
+    saw it from inside the room, and the graph's box leaves it out (a curved or slanted wall)."""
+    if range_px is None or not len(far) or not len(boxes):
+        return False
+    lived = boxes[cells_in_boxes(far, boxes).any(axis=1)]  # boxes a measurement was taken in
+    grown = lived + np.array([-fringe_px, -fringe_px, fringe_px, fringe_px])
+    near = lived[cells_in_boxes([f.goal], grown)[:, 0]]
+    if not len(near):
+        return False
+    pin = far[cells_in_boxes(far, near).any(axis=0)]
+    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
+    return bool((d <= range_px - 3.0).any())
+
+
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
-                   unvisited=(), poses=(), range_px: float | None = None, extra=(), found=None) -> list:
+                   unvisited=(), poses=(), range_px: float | None = None, extra=(), found=None,
+                   fringe_px: float = 0.0) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
     room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
     already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
@@ -52,7 +69,8 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     inside (a pose of ``poses`` in it) and spanned by the laser from anywhere inside (its diagonal within
     ``range_px``; a corridor is not) unless the laser ran out of range at it (on ``grid`` a box far from
     the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
-    it look measured whole). ``found``: ``find_frontiers(grid, min_size=min_size)`` when already made."""
+    it look measured whole). ``found``: ``find_frontiers(grid, min_size=min_size)`` when already made.
+    ``fringe_px`` > 0: what is left is also hidden on a measured room's fringe (:func:`_on_fringe`)."""
     frontiers = find_frontiers(grid, min_size=min_size) if found is None else found
     m = edge_px
     rooms = list(topo.rooms.values())
@@ -85,7 +103,8 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
             return False
         return any(share(int(k)) >= known_share for k in np.nonzero(deep)[0])
 
-    return kept(frontiers, True) + kept(extra, False)
+    out = kept(frontiers, True) + kept(extra, False)
+    return [f for f in out if not _on_fringe(f, boxes, far, range_px, fringe_px)] if fringe_px > 0 else out
 
 
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:
