@@ -192,7 +192,6 @@ class TopoStrategy:
                 raise ValueError(f"{k} must be one of {', '.join(CHECK_VIEWS)}, got {getattr(self, k)!r}")
         self._pred = None
         self._memory = FrontierMemory()
-        self._found = None
         self._unreachable: list[int] = []  # box ids of the rooms the last decision found out of reach
 
     # --- episode hooks ---------------------------------------------------------------------------------
@@ -228,7 +227,6 @@ class TopoStrategy:
         self._grid_bytes = int(spec.shape[0] * spec.shape[1])
         self._grid = None
         self._memory = FrontierMemory()
-        self._found = None
         self._unreachable = []
         # sealed from the plan: the map's canvas says how large the world is, not its free space
         canvas = float(spec.shape[0] * spec.shape[1]) * self._resolution ** 2
@@ -261,15 +259,19 @@ class TopoStrategy:
         """The final map this method can reconstruct: the rendering of :meth:`final_graph`."""
         return self.final_graph().render()
 
-    def open_frontiers(self, grid: np.ndarray, unvisited=(), poses=(), range_px: float | None = None) -> list:
+    def open_frontiers(self, grid: np.ndarray, unvisited=(), poses=(), range_px: float | None = None,
+                       found=None) -> list:
         """The frontiers the graph does not explain, by this strategy's ``finish_*`` settings
-        (:func:`.graph_frontiers.open_frontiers`)."""
-        if self._found is None or self._found[0] is not grid:  # one search per map and decision
-            self._found = (grid, find_frontiers(grid, min_size=self.finish_min_frontier))
+        (:func:`.graph_frontiers.open_frontiers`; ``found``: ``grid``'s frontiers, when already searched)."""
         return open_frontiers(self.topo, grid, min_size=self.finish_min_frontier, edge_px=self.finish_edge_px,
                               known_share=self.finish_known_share, unvisited=unvisited, poses=poses,
-                              range_px=range_px, extra=self._memory.remembered, found=self._found[1],
+                              range_px=range_px, extra=self._memory.remembered, found=found,
                               fringe_px=self.finish_fringe_px)
+
+    def _open_in(self, views: DecisionViews, state: EpisodeState, unvisited=()) -> list:
+        """:meth:`open_frontiers` of this decision's frontier view, its frontiers searched once."""
+        return self.open_frontiers(views.frontiers, unvisited, state.visited, self._range_px(state),
+                                   views.found_frontiers(self.finish_min_frontier))
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:
@@ -281,12 +283,6 @@ class TopoStrategy:
 
     def decide(self, state: EpisodeState) -> Decision:
         """Steps 1-5 of the module docstring, on the maps of :mod:`.views` for ``mode``."""
-        try:
-            return self._decide(state)
-        finally:
-            self._found = None  # the frontiers found on a map in this decision: no map kept between steps
-
-    def _decide(self, state: EpisodeState) -> Decision:
         pose = state.robot.cell
         self._unreachable = []
         prev_render = self.topo.render() if self.input_mode == "graph" or self.mode != "grid" else None
@@ -306,7 +302,7 @@ class TopoStrategy:
         views = decision_views(self.mode, grid, state.last_local, render, self.local_frontiers,
                                self.graph_frontiers)
         if self._remembers and self.mode != "grid" and views.frontiers is not None:
-            self._remember(state, views.frontiers)
+            self._remember(state, views)
         nav = build_nav(self.topo, (pose[1] + 0.5, pose[0] + 0.5), alpha=self.alpha)
         rooms = rooms_left(self.topo, nav, state.visited, views.visit, self.seen_share, self.exact_visited)
         n = len(nav.groups)
@@ -341,7 +337,7 @@ class TopoStrategy:
         visited_groups = {g for g in range(len(nav.groups)) if rooms.visited[g]}
         unreachable: list[int] = []
         reach_cost = room_reach_costs(cand, rooms.boxes, costs)
-        tour_f = self._tour_frontier(state, views.frontiers, costs, past,
+        tour_f = self._tour_frontier(state, views, costs, past,
                                      [b for g in cand for b in rooms.boxes[g]]) \
             if self.tour_frontiers and views.frontiers is not None else None
         while cand:
@@ -402,7 +398,7 @@ class TopoStrategy:
         mode), ``stop`` stands. ``reach``: this decision's :meth:`_reach`, when already computed."""
         if not self.finish_frontiers or views.frontiers is None:
             return stop
-        frontiers = self.open_frontiers(views.frontiers, (), state.visited, self._range_px(state))
+        frontiers = self._open_in(views, state)
         if not frontiers:
             return stop
         # A*'s map of the mode; the gain on the frontiers' own
@@ -413,16 +409,16 @@ class TopoStrategy:
             d.path = astar_mask(mask, state.robot.cell, d.goal).cells
         return d
 
-    def _remember(self, state: EpisodeState, view: np.ndarray) -> None:
+    def _remember(self, state: EpisodeState, views: DecisionViews) -> None:
         """Update the remembered frontiers (:mod:`.frontier_memory`) with this decision's open ones: those
-        of ``view`` and those where the scan ran out of range (on ``view`` the ring the rendering draws
-        around a box can close them)."""
-        rng = self._range_px(state)
+        of ``views.frontiers`` and those where the scan ran out of range (on that view the ring the
+        rendering draws around a box can close them)."""
+        rng, view = self._range_px(state), views.frontiers
         seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
         self._memory.remembered = scan_range_frontiers(state.last_local, state.robot.cell, rng,
                                                        self.finish_min_frontier, frontiers=seen)
         scan = {id(f) for f in self._memory.remembered}
-        now = self.open_frontiers(view, (), state.visited, rng)
+        now = self._open_in(views, state)
         hyp = hypothesis_frontiers(seen, [r.box for r in self.topo.rooms.values()], state.visited) \
             if self.remember_hypothesised else []
         self._memory.update(now + hyp, state.last_local, view, state.visited, self.revisit_px)
@@ -431,9 +427,9 @@ class TopoStrategy:
     def _range_px(self, state) -> float:
         return float(state.config.max_range) / self._resolution
 
-    def _tour_frontier(self, state, grid: np.ndarray, costs: np.ndarray, past: np.ndarray,
+    def _tour_frontier(self, state, views: DecisionViews, costs: np.ndarray, past: np.ndarray,
                        unvisited) -> tuple | None:
-        """``(cell, path length)`` of the nearest reachable open frontier of ``grid`` (rooms still to visit
-        hiding theirs) not measured from yet, or None."""
-        frontiers = self.open_frontiers(grid, unvisited, state.visited, self._range_px(state))
+        """``(cell, path length)`` of the nearest reachable open frontier of ``views.frontiers`` (rooms still
+        to visit hiding theirs) not measured from yet, or None."""
+        frontiers = self._open_in(views, state, unvisited)
         return nearest_frontier(frontiers, costs, past, self.revisit_px)

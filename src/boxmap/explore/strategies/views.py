@@ -18,10 +18,11 @@ nothing of the map's size is kept from one step to the next.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from boxmap.pathing import find_frontiers
 from boxmap.world.grid import UNKNOWN
 
 MODES = ("grid", "paper", "compact")
@@ -55,6 +56,14 @@ class DecisionViews:
     frontiers: np.ndarray | None
     fallback: np.ndarray | None
     plan: np.ndarray | None
+    _found: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def found_frontiers(self, min_size: int) -> list:
+        """``find_frontiers(frontiers, min_size=min_size)``, searched once: the open, tour and finishing
+        frontiers of a decision all start from it (the views live for one decision only)."""
+        if min_size not in self._found:
+            self._found[min_size] = find_frontiers(self.frontiers, min_size=min_size)
+        return self._found[min_size]
 
 
 def update_views(mode: str, grid: np.ndarray | None, local: np.ndarray, prev_render: np.ndarray | None,
