@@ -35,25 +35,25 @@ def _measured_in(f, b: np.ndarray, far: np.ndarray, range_px: float | None) -> b
     spanned = np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) <= range_px
     if (pose_in & spanned[:, None]).any():
         return True
-    pin = far[pose_in.any(axis=0)]  # only the poses inside a box can reach all of f from inside it
-    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
+    return _reached_from(f, far[pose_in.any(axis=0)], range_px)  # only poses inside a box reach it from there
+
+
+def _reached_from(f, poses: np.ndarray, range_px: float) -> bool:
+    """Whether one pose of ``poses [P, 2]`` has every cell of frontier ``f`` within ``range_px - 3``."""
+    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - poses[None]).transpose(2, 0, 1)).max(axis=0)
     return bool((d <= range_px - 3.0).any())
 
 
-def _on_fringe(f, boxes: np.ndarray, far: np.ndarray, range_px: float | None, fringe_px: float) -> bool:
-    """Whether frontier ``f``'s goal lies within ``fringe_px`` of a box of ``boxes [N, 4]`` that a pose of
-    ``far [P, 2]`` lies in, and every cell of ``f`` lies within ``range_px - 3`` of one such pose: the laser
-    saw it from inside the room, and the graph's box leaves it out (a curved or slanted wall)."""
-    if range_px is None or not len(far) or not len(boxes):
+def _on_fringe(f, lived: np.ndarray, far: np.ndarray, range_px: float | None, fringe_px: float) -> bool:
+    """Whether frontier ``f``'s goal lies within ``fringe_px`` of a box of ``lived [N, 4]`` (the boxes a pose
+    of ``far [P, 2]`` lies in), and every cell of ``f`` lies within ``range_px - 3`` of one pose inside such
+    a box: the laser saw it from inside the room, and the graph's box leaves it out (a curved or slanted
+    wall)."""
+    if range_px is None or not len(lived):
         return False
-    lived = boxes[cells_in_boxes(far, boxes).any(axis=1)]  # boxes a measurement was taken in
     grown = lived + np.array([-fringe_px, -fringe_px, fringe_px, fringe_px])
     near = lived[cells_in_boxes([f.goal], grown)[:, 0]]
-    if not len(near):
-        return False
-    pin = far[cells_in_boxes(far, near).any(axis=0)]
-    d = np.hypot(*(f.cells[:, None, :].astype(np.float64) - pin[None]).transpose(2, 0, 1)).max(axis=0)
-    return bool((d <= range_px - 3.0).any())
+    return bool(len(near)) and _reached_from(f, far[cells_in_boxes(far, near).any(axis=0)], range_px)
 
 
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
@@ -104,7 +104,10 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
         return any(share(int(k)) >= known_share for k in np.nonzero(deep)[0])
 
     out = kept(frontiers, True) + kept(extra, False)
-    return [f for f in out if not _on_fringe(f, boxes, far, range_px, fringe_px)] if fringe_px > 0 else out
+    if fringe_px <= 0:
+        return out
+    lived = boxes[cells_in_boxes(far, boxes).any(axis=1)]  # boxes a measurement was taken in
+    return [f for f in out if not _on_fringe(f, lived, far, range_px, fringe_px)]
 
 
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:
