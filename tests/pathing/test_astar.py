@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boxmap.benches.pathing import bench_plan, maze_map
+from boxmap.benches.pathing import bench_plan, heap_dijkstra_costs, maze_map
 from boxmap.pathing import (
     Path,
     astar,
@@ -23,7 +23,7 @@ from boxmap.pathing import (
     octile_distance,
     traversable_mask,
 )
-from boxmap.pathing.search import DC, DR, STEP, _push, offsets, padded, search
+from boxmap.pathing.search import _push
 from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 SQ2 = math.sqrt(2.0)
@@ -136,13 +136,6 @@ def test_cost_map_inf_blocks():
         astar_mask(mask, (1, 0), (1, 4), cost_map=np.ones((2, 5)))
 
 
-def _heap_costs(mask: np.ndarray, s) -> np.ndarray:
-    """The heap search's whole-mask Dijkstra (what the bucket queue of ``dijkstra_costs`` replaces)."""
-    fm, Wp, cost = padded(mask, None)
-    g, _, _ = search(fm, Wp, (s[0] + 1) * Wp + s[1] + 1, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)
-    return g.reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
-
-
 @HYP
 @given(grids)
 def test_dijkstra_costs_match_networkx(g):
@@ -156,7 +149,7 @@ def test_dijkstra_costs_match_networkx(g):
     for (r, c), d in ref.items():
         expected[r, c] = d
     np.testing.assert_allclose(costs, expected, atol=1e-9)
-    np.testing.assert_array_equal(costs, _heap_costs(mask, s))  # the bucket queue: the heap's, bit for bit
+    np.testing.assert_array_equal(costs, heap_dijkstra_costs(mask, s))  # the heap's costs, bit for bit
     # the goal cost of A* is the Dijkstra cost
     t = random_cell(rng, mask.shape)
     path = astar_mask(mask, s, t)
@@ -172,7 +165,7 @@ def test_dijkstra_bucket_queue_on_large_mazes_and_open_space():
         s = s or tuple(np.argwhere(mask)[0])
         costs = dijkstra_costs(mask, s)
         assert np.isfinite(costs).sum() > 0.5 * mask.sum() and np.nanmax(costs[np.isfinite(costs)]) > 100
-        np.testing.assert_array_equal(costs, _heap_costs(mask, s))
+        np.testing.assert_array_equal(costs, heap_dijkstra_costs(mask, s))
 
 
 def test_bucket_push_grows_the_buffer_and_keeps_every_entry():

@@ -139,21 +139,24 @@ def _mcp_query(mask: np.ndarray, start, goal):
     return run_mcp
 
 
-def _time_whole_map(mask: np.ndarray, start, repeats: int) -> tuple[float, float]:
-    """Median milliseconds of the whole-map costs from ``start``: :func:`dijkstra_costs` (bucket queue) and
-    the heap search it replaces; raises when the two differ."""
+def heap_dijkstra_costs(mask: np.ndarray, start) -> np.ndarray:
+    """The whole-map costs from ``start`` by the heap search (:func:`boxmap.pathing.search.search` with no
+    goal): the reference the bucket queue of :func:`dijkstra_costs` is timed and tested against."""
     from boxmap.pathing.search import DC, DR, STEP, offsets, padded, search
 
     fm, Wp, cost = padded(mask, None)
     s = (start[0] + 1) * Wp + start[1] + 1
+    g, _, _ = search(fm, Wp, s, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)
+    return g.reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
 
-    def heap():
-        return search(fm, Wp, s, -1, cost, False, 0.0, offsets(Wp), DR, DC, STEP)[0]
 
-    ref = heap().reshape(mask.shape[0] + 2, Wp)[1:-1, 1:-1]
-    if not np.array_equal(ref, dijkstra_costs(mask, start)):  # pragma: no cover - tests hold it
+def _time_whole_map(mask: np.ndarray, start, repeats: int) -> tuple[float, float]:
+    """Median milliseconds of the whole-map costs from ``start``: :func:`dijkstra_costs` (bucket queue) and
+    :func:`heap_dijkstra_costs`; raises when the two differ."""
+    if not np.array_equal(heap_dijkstra_costs(mask, start), dijkstra_costs(mask, start)):  # pragma: no cover
         raise RuntimeError("bucket-queue and heap costs differ")
-    return _median_ms(lambda: dijkstra_costs(mask, start), repeats), _median_ms(heap, repeats)
+    return (_median_ms(lambda: dijkstra_costs(mask, start), repeats),
+            _median_ms(lambda: heap_dijkstra_costs(mask, start), repeats))
 
 
 def bench_plan(size: int = 256, seed: int = 0, repeats: int = 20, include_networkx: bool = True) -> dict:
