@@ -92,7 +92,7 @@ def _crop_sums(boxes: np.ndarray, known: np.ndarray, grows=(0,)) -> list[np.ndar
     docs/results.md, "Decision latency") serves every grow."""
     s = known.shape[0]
     integral = cv2.integral(np.ascontiguousarray(known, dtype=np.uint8))
-    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    px = _crop_px(boxes, s)
     out = []
     for grow in grows:
         x0, y0, x1, y1 = (np.clip(v, 0, s) for v in (px[:, 0] - grow, px[:, 1] - grow, px[:, 2] + grow,
@@ -102,9 +102,14 @@ def _crop_sums(boxes: np.ndarray, known: np.ndarray, grows=(0,)) -> list[np.ndar
     return out
 
 
+def _crop_px(boxes: np.ndarray, s: int) -> np.ndarray:
+    """Normalised boxes ``[N, 4]`` in whole pixels of a square mask of side ``s`` (rounded, clipped)."""
+    return np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+
+
 def _crop_sides(boxes: np.ndarray, s: int) -> tuple[np.ndarray, np.ndarray]:
     """Width and height ``[N]`` in pixels of normalised boxes over a square mask of side ``s``."""
-    px = np.clip(np.rint(np.asarray(boxes, dtype=np.float64).reshape(-1, 4) * s), 0, s).astype(np.int64)
+    px = _crop_px(boxes, s)
     return px[:, 2] - px[:, 0], px[:, 3] - px[:, 1]
 
 
