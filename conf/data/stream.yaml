@@ -7,6 +7,7 @@ n_rooms: [3, 6]
 shards: null          # a folder of pre-built shards (data_pipeline.build) instead of streaming
 plans: null           # a folder of plan files instead of generated plans
 mix_plans: null       # a folder whose train part is interleaved with the generated training plans
+mix_generated: null   # another generator's plans interleaved the same way, e.g. {generator: office, n_rooms: [8, 30]}
 seed: ${seed}
 explore:
   max_updates: 30

@@ -15,6 +15,7 @@ exact_ring_share: 0.7      # ... and, for a room not entered yet, this share of 
 keep_seen_doors: true      # paper/compact: a stored door a crop sees and does not predict again stays
 junction_goals: true       # measure an L/T room where its boxes cross
 frontier_near_px: 8.0      # the frontier fallback only takes frontiers this near the room (null: any)
+reach_near_px: null        # last fallback: the reachable cell this near a room A* cannot reach (null: none)
 finish_frontiers: true     # with no room left, look at the open frontiers before stopping
 tour_frontiers: true       # open frontiers compete with the rooms during the tour
 tour_frontier_weight: 1.0  # ... at this weight on their path length

@@ -17,6 +17,7 @@ from boxmap.evaluation.held_out import INPUTS
 from boxmap.evaluation.prediction_figure import crop_predictions, prediction_figure
 from boxmap.evaluation.score import score
 from boxmap.model.weights import default_weights_path, export_weights, load_net, weights_path_of
+from boxmap.world.plans import GENERATORS
 
 WEIGHTS_HELP = "weights or checkpoint (default: the shipped model)"
 
@@ -31,6 +32,8 @@ def _held_out_args(p: argparse.ArgumentParser, plans: bool = True, crops: int = 
     p.add_argument("--crops", type=int, default=crops, help=crops_help)
     p.add_argument("--plans-dir", help="a folder of plan files (e.g. real plans): the crops come from its "
                    "--split part (a stable hash of each file's path) instead of generated plans")
+    p.add_argument("--generator", default="home", choices=sorted(GENERATORS),
+                   help="generated plans: RPLAN-like homes or offices (corridors lined with offices)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _score(args) -> None:
     torch.set_num_threads(1)
     res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress,
-                inputs=args.inputs, folder=args.plans_dir)
+                inputs=args.inputs, folder=args.plans_dir, generator=args.generator)
     text = json.dumps(res, indent=1)
     if args.out:
         Path(args.out).write_text(text + "\n")
@@ -87,7 +90,7 @@ def _score(args) -> None:
 def _calibration(args) -> None:
     torch.set_num_threads(1)
     res = [calibration(args.path, args.split, args.plans, args.crops, kind, progress=not args.no_progress,
-                       folder=args.plans_dir) for kind in args.inputs]
+                       folder=args.plans_dir, generator=args.generator) for kind in args.inputs]
     out = reliability_figure(res, args.out)
     Path(args.out).with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
     for r in res:
@@ -99,8 +102,10 @@ def _calibration(args) -> None:
 def _show(args) -> None:
     torch.set_num_threads(1)
     rows, gamma = crop_predictions(args.path, args.split, args.crops, inputs=args.inputs,
-                                   folder=args.plans_dir)
+                                   folder=args.plans_dir, generator=args.generator)
     where = f"{Path(args.plans_dir).name} {args.split} part" if args.plans_dir else args.split
+    if not args.plans_dir and args.generator != "home":
+        where = f"{args.generator} {where}"
     title = (f"{weights_path_of(args.path).name} on {where} crops (frontier-episode measurements; "
              f"{args.inputs} inputs)")
     print(f"wrote {prediction_figure(rows, gamma, args.out, title, args.inputs)}")

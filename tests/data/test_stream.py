@@ -95,3 +95,20 @@ def test_an_unreadable_plan_file_is_skipped_with_a_warning(tmp_path):
     with pytest.warns(UserWarning, match=r"skipping plan 1: .*b\.json"):
         samples = list(ds)
     assert {int(s["plan_id"]) for s in samples} == {0, 2}
+
+
+def test_offices_mixed_into_the_training_stream_only():
+    """``mix_generated`` interleaves office plans with the training homes; validation stays homes; a
+    generator the registry lacks fails when the module is built, naming the key."""
+    from boxmap.data.datamodule import BoxMapDataModule
+    from boxmap.errors import BoxMapError
+
+    dm = BoxMapDataModule(n_rooms=(3, 4), mix_generated={"generator": "office", "n_rooms": [8, 12]},
+                          train={"n_plans": 3}, val={"n_plans": 2, "length": 4})
+    train, val = dm.dataset("train").source, dm.dataset("val").source
+    names = [train.name(k) for k in range(4)]
+    assert names[0].startswith("gen-") and names[1].startswith("office-") and names[2].startswith("gen-")
+    assert len(train.get(1).rooms) >= 8
+    assert all(val.name(k).startswith("gen-") for k in range(len(val)))
+    with pytest.raises(BoxMapError, match="data.mix_generated.generator"):
+        BoxMapDataModule(mix_generated={"generator": "castle"})

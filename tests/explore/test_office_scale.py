@@ -145,3 +145,21 @@ def test_a_yaml_map_is_read_as_a_world_and_explored(tmp_path):
                       keep_snapshots=False)
     m = episode_metrics(res, world)
     assert m["room_recall"] is None and 0.9 < m["coverage"] <= 1.0
+
+
+def test_a_room_beyond_the_measured_map_is_approached_as_near_as_astar_reaches():
+    """Paper mode, ground-truth boxes, an office whose west end the robot has not measured when its east
+    rooms are done: without ``reach_near_px`` the rooms there are out of A*'s reach and the episode ends
+    ``unreachable``; with it the robot goes to the reachable cell nearest to them and finds them all."""
+    from boxmap.world.office import random_office
+
+    world = rasterize(random_office(1_000_000, 20))
+
+    def run(**over):
+        s = make_strategy("greedy_gt", **conf_settings("greedy_gt", over, "paper"))
+        res = run_episode(world, s, seed=0, keep_snapshots=False)
+        return res
+
+    without, with_ = run(reach_near_px=None), run(reach_near_px=8.0)
+    assert without.stop_reason == "unreachable" and without.coverage < 0.9
+    assert with_.stop_reason == "done" and with_.coverage > 0.99

@@ -69,3 +69,26 @@ def test_a_mix_takes_its_sources_in_turn(nested):
     assert [mix.name(k) for k in range(4)] == [gen.name(0), real.name(0), gen.name(1), real.name(1)]
     assert mix.name(2 * len(gen)) == gen.name(0)  # the shorter source goes around again
     assert mix.get(1) == real.get(0)
+
+
+def test_office_plans_are_a_generator_of_their_own():
+    """``generator="office"`` draws offices from the same disjoint seed ranges; every one is a valid plan
+    of many rooms, with its dimensions drawn from the seed; an unknown generator is named."""
+    office = PlanSource(n_plans=6, seed_start=SPLITS["val"][0], n_rooms=(8, 30), generator="office")
+    plans = [office.get(k) for k in range(len(office))]
+    for k, p in enumerate(plans):
+        p.validate()
+        assert office.name(k).startswith("office-") and len(p.rooms) >= 8
+        assert any(r.category == "corridor" for r in p.rooms)
+    assert plans[0] == office.get(0)  # deterministic by seed
+    corridor_widths = {round(min(r.bbox.width, r.bbox.height), 2) for p in plans for r in p.rooms
+                       if r.category == "corridor"}
+    assert len(corridor_widths) > 1  # the dimensions vary from plan to plan
+    home = PlanSource(n_plans=1, seed_start=SPLITS["val"][0], n_rooms=5)
+    assert home.name(0).startswith("gen-")
+    names = [n for n, _ in load_plans(None, 2, 20, split="val", generator="office")]
+    assert names == [f"office-{SPLITS['val'][0] + k}-20" for k in range(2)]
+    with pytest.raises(BoxMapError, match="eval.generator must be one of"):
+        load_plans(None, 2, 20, split="val", generator="castle")
+    with pytest.raises(BoxMapError, match="generator must be one of"):
+        PlanSource(n_plans=1, generator="castle")

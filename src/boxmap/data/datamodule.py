@@ -24,7 +24,7 @@ from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.shards import ShardDataset
 from boxmap.data.stream import ExplorationCrops, collate
 from boxmap.geometry.conventions import GAMMA_PX
-from boxmap.world.plans import SPLITS, MixedSource, PlanSource
+from boxmap.world.plans import SPLITS, MixedSource, PlanSource, generator_of
 
 
 class BoxMapDataModule(pl.LightningDataModule):
@@ -38,6 +38,9 @@ class BoxMapDataModule(pl.LightningDataModule):
     mix_plans: a folder whose train part is interleaved with the generated training plans, one of its
         plans after each generated one (:class:`~boxmap.world.plans.MixedSource`); validation and test
         stay generated (a folder's val part is measured by ``evaluate eval.plans_split=val``).
+    mix_generated: ``{"generator": name, "n_rooms": [lo, hi]}`` (:data:`~boxmap.world.plans.GENERATORS`):
+        plans of another generator interleaved with the training plans the same way (offices among homes;
+        ``evaluate eval.generator=office eval.split=val`` measures their validation seeds).
     seed: base of every random draw of the streams.
     explore: :class:`~boxmap.explore.episode.ExploreConfig` overrides for the data episodes.
     labels: :class:`~boxmap.data.crops.CropMaker` keywords choosing the label boxes (``min_observed``...).
@@ -55,6 +58,7 @@ class BoxMapDataModule(pl.LightningDataModule):
         shards: str | None = None,
         plans: str | None = None,
         mix_plans: str | None = None,
+        mix_generated: dict | None = None,
         seed: int = 0,
         explore: dict | None = None,
         labels: dict | None = None,
@@ -71,6 +75,9 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.shards = shards
         self.plans = plans
         self.mix_plans = mix_plans
+        self.mix_generated = dict(mix_generated) if mix_generated else None
+        if self.mix_generated:  # a bad name fails when the module is built, not in a data worker
+            generator_of(str(self.mix_generated.get("generator", "home")), "data.mix_generated.generator")
         self.seed = int(seed)
         self.explore = dict(explore or {})
         self.labels = dict(labels or {})
@@ -100,6 +107,13 @@ class BoxMapDataModule(pl.LightningDataModule):
             source = PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=self.n_rooms)
             if self.mix_plans and split == "train":
                 source = MixedSource(source, PlanSource(folder=self.mix_plans, split="train"))
+            if self.mix_generated and split == "train":
+                mix = self.mix_generated
+                rooms = mix.get("n_rooms", self.n_rooms)
+                rooms = rooms if isinstance(rooms, int) else tuple(int(v) for v in rooms)
+                source = MixedSource(source, PlanSource(
+                    n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=rooms,
+                    generator=str(mix.get("generator", "home"))))
         cls, extra = ExplorationCrops, {}
         if self.selfpred:
 

@@ -59,12 +59,14 @@ def reliability(scores: np.ndarray, tp: np.ndarray, bins: int = BINS) -> dict:
 
 
 def calibration(path=None, split: str = "val", n_plans: int = 16, n_crops: int = 64,
-                inputs: str = "pretrain", progress: bool = True, folder: str | None = None) -> dict:
+                inputs: str = "pretrain", progress: bool = True, folder: str | None = None,
+                generator: str = "home") -> dict:
     """The reliability of the room existence probability of a model on held-out crops (module doc); with
     ``folder``, crops of its ``split`` part (:func:`~boxmap.evaluation.held_out.held_out_crops`)."""
     predictor = Predictor.load(path, threshold=0.0)
     scores, tps = [], []
-    ds = held_out_crops(split, n_plans, n_crops, inputs=inputs, weights=path, folder=folder)
+    ds = held_out_crops(split, n_plans, n_crops, inputs=inputs, weights=path, folder=folder,
+                        generator=generator)
     for s in tqdm(ds, total=n_crops, desc="calibration", unit="crop", disable=not progress, file=sys.stderr):
         pred = predictor.predict(s["input"])[0]
         scores.append(np.asarray(pred.room_scores, np.float64))

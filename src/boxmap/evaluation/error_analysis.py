@@ -113,7 +113,7 @@ def run_analysis(overrides: Sequence[str], out: Path, worst: int = 4, progress: 
     predictors = {"network": make_predictor(e.get("weights"), float(e.threshold), "model"),
                   "ground truth": make_predictor(kind="oracle")}
     plans = list(load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)), str(e.split),
-                            str(e.get("plans_split", "all"))))
+                            str(e.get("plans_split", "all")), str(e.get("generator", "home"))))
     tasks = [(k, name, plan, j) for k, (name, plan) in enumerate(plans) for j in range(int(e.n_starts))]
     episodes, kept = [], []
     for k, name, plan, j in tqdm(tasks, desc="episodes", disable=not progress, file=sys.stderr):

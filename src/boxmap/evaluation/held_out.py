@@ -7,6 +7,7 @@ from omegaconf import OmegaConf
 from boxmap.configs import compose
 from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.stream import ExplorationCrops
+from boxmap.world.office import OFFICE_ROOMS
 from boxmap.world.plans import PlanSource, split_start
 
 STREAM_SEEDS = {"train": 0, "val": 1, "test": 2}
@@ -20,24 +21,28 @@ meets when it explores and that fine-tuning trains on: :mod:`boxmap.data.selfpre
 
 def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, seed: int | None = None,
                    n_rooms=None, labels: dict | None = None, inputs: str = "pretrain",
-                   weights=None, folder: str | None = None) -> ExplorationCrops:
+                   weights=None, folder: str | None = None, generator: str = "home") -> ExplorationCrops:
     """Frontier-episode crops of the split's first ``n_plans`` generated plans (or, with ``folder``, of the
     first ``n_plans`` files of its ``split`` part: :func:`boxmap.world.plans.plan_files`), with the room
     counts, the episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given;
-    with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode."""
+    with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode;
+    ``generator="office"``: plans of the office generator, of :data:`~boxmap.world.office.OFFICE_ROOMS`
+    rooms unless ``n_rooms`` is given."""
     if inputs not in INPUTS:
         raise ValueError(f"inputs must be one of {INPUTS}, not {inputs!r}")
     data = OmegaConf.to_container(compose("config").data, resolve=True)
     start = split_start(split)
     seed = STREAM_SEEDS[split] if seed is None else int(seed)
-    n_rooms = tuple(data["n_rooms"] if n_rooms is None else n_rooms)
+    if n_rooms is None:
+        n_rooms = data["n_rooms"] if generator == "home" else OFFICE_ROOMS
+    n_rooms = tuple(n_rooms)
     kind, extra = ExplorationCrops, {}
     if inputs == "exploration":
         kind, extra = SelfPredictionCrops, {"fallback_weights": None if weights is None else str(weights)}
     if folder:
         source = PlanSource(n_plans=n_plans, folder=str(folder), split=split)
     else:
-        source = PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms)
+        source = PlanSource(n_plans=n_plans, seed_start=start, n_rooms=n_rooms, generator=generator)
     return kind(
         source,
         length=n_crops,

@@ -31,13 +31,14 @@ ROOM_COLOURS = ("tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:cyan",
 
 def crop_predictions(path=None, split: str = "val", n_crops: int = 4, n_plans: int = 16,
                      threshold: float = 0.5, inputs: str = "pretrain",
-                     folder: str | None = None) -> tuple[list[dict], float]:
+                     folder: str | None = None, generator: str = "home") -> tuple[list[dict], float]:
     """The first ``n_crops`` held-out crops (of ``folder``'s ``split`` part when given) with the network's
     outputs: per crop its ``input``, ``tsdf``, ground-truth ``room_boxes``, predicted ``pred_tsdf``,
     ``pred_rooms`` and ``pred_doors``; and γ."""
     predictor = Predictor.load(path, threshold=threshold)
     rows = []
-    crops = held_out_crops(split, n_plans, max(n_crops, 1), inputs=inputs, weights=path, folder=folder)
+    crops = held_out_crops(split, n_plans, max(n_crops, 1), inputs=inputs, weights=path, folder=folder,
+                           generator=generator)
     for k, s in enumerate(crops):
         if k >= n_crops:
             break

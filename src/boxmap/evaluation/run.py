@@ -47,7 +47,8 @@ def evaluate(cfg) -> dict:
     # loaded here even with workers (they load their own): a missing weights file fails at once
     predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs)
     plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
-                       str(e.get("split", "test")), str(e.get("plans_split", "all")))
+                       str(e.get("split", "test")), str(e.get("plans_split", "all")),
+                       str(e.get("generator", "home")))
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
     out = Path(cfg.out)
     check_run_config(out, cfg)  # a rerun into out reuses its episodes: only those of this configuration

@@ -27,6 +27,7 @@ def score(
     progress: bool = True,
     inputs: str = "pretrain",
     folder: str | None = None,
+    generator: str = "home",
 ) -> dict:
     """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
     :func:`boxmap.mapping.refine.refine_prediction` on the measured map.
@@ -37,10 +38,11 @@ def score(
     so the numbers equal ``val/room_f1``, ``val/room_f1_refined`` ... of a training run. With
     ``inputs="exploration"`` channel 0 of every crop is the model's own graph rolled out along the episode
     (:data:`boxmap.evaluation.held_out.INPUTS`). With ``folder`` the crops come from the plan files of its
-    ``split`` part instead (real plans: :func:`boxmap.world.plans.folder_split`).
+    ``split`` part instead (real plans: :func:`boxmap.world.plans.folder_split`); with ``generator``, plans of
+    that generator (:data:`boxmap.world.plans.GENERATORS`).
     """
     ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path,
-                        folder=folder)
+                        folder=folder, generator=generator)
     predictor = Predictor.load(path, threshold=threshold)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0

@@ -26,7 +26,7 @@ from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStra
 from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
 from boxmap.sim.robot import check_cell
-from boxmap.world.generate import generate
+from boxmap.world.plans import GENERATORS
 from boxmap.world.worlds import as_world, read_world, world_name
 
 
@@ -43,6 +43,8 @@ def _parser() -> argparse.ArgumentParser:
         "--plan-seed", type=int, default=0, help="seed of the generated plan when --plan is absent"
     )
     p.add_argument("--rooms", type=int, default=5, help="rooms of the generated plan when --plan is absent")
+    p.add_argument("--generator", default="home", choices=sorted(GENERATORS),
+                   help="generator of the plan when --plan is absent: RPLAN-like homes or offices")
     p.add_argument("--strategy", choices=STRATEGIES, default="frontier", help="exploration strategy")
     p.add_argument("--mode", choices=MODES, help="graph strategies: paper | compact | grid (default: the "
                    "group's, grid; docs/design.md)")
@@ -123,7 +125,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     predictor = _predictor(args)  # loaded first: a missing weights file is a one-line error
     strategy = _strategy(args, predictor)  # then the settings: a misspelled one is too
-    plan = read_world(args.plan) if args.plan else generate(args.plan_seed, args.rooms)
+    plan = read_world(args.plan) if args.plan else GENERATORS[args.generator](args.plan_seed, args.rooms)
     world = as_world(plan)
     cfg = ExploreConfig(max_updates=args.max_updates, max_steps=args.max_steps, noise_std=args.noise,
                         miss_prob=args.miss_prob, odom_noise=args.odom_noise)

@@ -67,3 +67,17 @@ def office_plan(seed: int = 0, n_rooms: int = 40, resolution: float = DEFAULT_RE
                                       wall_v + s + (dw - s) // 2), (ci, oi)))
     return Floorplan(tuple(rooms), tuple(doors), name=f"office-{seed}-{len(rooms)}",
                      meta={"source": "office_plan", "seed": seed, "n_rooms": n_rooms})
+
+
+OFFICE_ROOMS = (8, 40)
+"""Room counts of the office plans of the held-out office crops (``predict score --generator office``)."""
+
+
+def random_office(seed: int, n_rooms: int = 20, resolution: float = DEFAULT_RESOLUTION) -> Floorplan:
+    """:func:`office_plan` with its dimensions drawn from ``seed`` too: corridors 1.4-2.8 m wide, offices
+    3-6 m deep and 2.4-6 m wide, walls of 1 or 2 pixels (the training mix of ``data.mix_generated``)."""
+    rng = np.random.default_rng([seed, 1])
+    w0 = float(rng.uniform(2.4, 4.0))
+    return office_plan(seed, n_rooms, resolution, corridor=float(rng.uniform(1.4, 2.8)),
+                       depth=float(rng.uniform(3.0, 6.0)), width=(w0, float(rng.uniform(w0 + 0.6, 6.0))),
+                       wall_px=int(rng.integers(1, 3)))

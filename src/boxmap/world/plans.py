@@ -1,7 +1,7 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
 Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split is
-``generate(start + k, n_rooms)``. Folders (and their subfolders) hold plan files of any supported format
+``GENERATORS[generator](start + k, n_rooms)``: homes (the default) or offices. Folders (and their subfolders) hold plan files of any supported format
 and occupancy maps (:mod:`boxmap.world.worlds` reads both), taken in sorted order; a folder's files split
 into train / val / test by a stable hash of each file's path relative to the folder (``FOLDER_SPLITS``),
 so a file keeps its split when files are added or removed.
@@ -14,10 +14,22 @@ from pathlib import Path
 
 from boxmap.errors import BoxMapError
 from boxmap.world.generate import generate
+from boxmap.world.office import random_office
 from boxmap.world.worlds import file_world_name, read_world, read_world_files, world_files
 
 SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
 """Disjoint generator-seed ranges of the splits."""
+
+GENERATORS = {"home": generate, "office": random_office}
+"""The plan generators by name: RPLAN-like homes (:func:`~boxmap.world.generate.generate`) and office
+buildings of corridors lined with offices (:func:`~boxmap.world.office.random_office`)."""
+
+
+def generator_of(name: str, what: str = "generator"):
+    """The generator called ``name``; a :class:`BoxMapError` naming ``what`` for an unknown one."""
+    if name not in GENERATORS:
+        raise BoxMapError(f"{what} must be one of {sorted(GENERATORS)}, got {name!r}")
+    return GENERATORS[name]
 
 
 def split_start(split: str, what: str = "split") -> int:
@@ -57,8 +69,8 @@ def rooms_of_seed(seed: int, n_rooms: int | tuple[int, int]) -> int:
 
 
 class PlanSource:
-    """Plans by index: generated from ``seed_start + k`` or read from the k-th file of ``folder`` (a plan, or
-    a map as its world: :func:`~boxmap.world.worlds.read_world`)."""
+    """Plans by index: generated from ``seed_start + k`` by ``generator`` (:data:`GENERATORS`) or read from
+    the k-th file of ``folder`` (a plan, or a map as its world: :func:`~boxmap.world.worlds.read_world`)."""
 
     def __init__(
         self,
@@ -67,10 +79,13 @@ class PlanSource:
         n_rooms: int | tuple[int, int] = 5,
         folder: str | None = None,
         split: str = "all",
+        generator: str = "home",
     ):
         self.folder = folder
         self.seed_start = int(seed_start)
         self.n_rooms = n_rooms
+        self.generator = str(generator)
+        self._generate = generator_of(self.generator)
         if folder is not None:
             files = plan_files(folder, split)
             if not files:
@@ -91,13 +106,14 @@ class PlanSource:
         if self.files is not None:
             return file_world_name(self.folder, self.files[k])
         seed = self.seed_start + k
-        return f"gen-{seed}-{rooms_of_seed(seed, self.n_rooms)}"
+        prefix = "gen" if self.generator == "home" else self.generator
+        return f"{prefix}-{seed}-{rooms_of_seed(seed, self.n_rooms)}"
 
     def get(self, k: int):
         if self.files is not None:
             return read_world(self.files[k])
         seed = self.seed_start + k
-        return generate(seed, rooms_of_seed(seed, self.n_rooms))
+        return self._generate(seed, rooms_of_seed(seed, self.n_rooms))
 
 
 class MixedSource:
@@ -127,9 +143,10 @@ class MixedSource:
 
 
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
-               split: str = "test", plans_split: str = "all") -> list[tuple[str, object]]:
-    """``[(name, Floorplan or Raster)]``: generated plans of ``split`` (``test``; ``val`` to tune settings
-    without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files
+               split: str = "test", plans_split: str = "all",
+               generator: str = "home") -> list[tuple[str, object]]:
+    """``[(name, Floorplan or Raster)]``: plans of ``split`` made by ``generator`` (``test``; ``val`` to tune
+    settings without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files
     of a folder, all of them or those of ``plans_split`` (:func:`plan_files`; read by
     :func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped, a line on stderr)."""
     if plans:
@@ -144,5 +161,6 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
             part = "" if plans_split == "all" else f" in its {plans_split} part"
             raise BoxMapError(f"{folder}: no readable plan files{part}")
         return out
-    source = PlanSource(int(n_plans or 41), split_start(split, "eval.split"), int(n_rooms))
+    generator_of(generator, "eval.generator")
+    source = PlanSource(int(n_plans or 41), split_start(split, "eval.split"), int(n_rooms), generator=generator)
     return [(source.name(k), source.get(k)) for k in range(len(source))]

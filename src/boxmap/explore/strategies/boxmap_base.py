@@ -115,6 +115,11 @@ class TopoStrategy:
     frontier_near_px: float | None = 8.0
     """The frontier fallback of a room only takes frontier cells within this distance of its boxes (None:
     any frontier cell): a frontier across the building does not show the room."""
+    reach_near_px: float | None = None
+    """The last fallback of a room no cell of which A* reaches, when Ĝ^nav connects it to the robot: the
+    reachable cell within this distance of its boxes nearest to its position (None: none; the room is
+    unreachable for now). In ``paper`` mode the graph can draw free space that A*'s accumulated map has not
+    measured (a corridor's far end)."""
     finish_frontiers: bool = True
     """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
     tour_frontiers: bool = True
@@ -346,7 +351,8 @@ class TopoStrategy:
             goal = goal_cell(nav, self.topo, self._log, box, rooms.boxes[g], costs, past, views.fallback,
                              visited_groups, revisit_px=self.revisit_px, junction_goals=self.junction_goals,
                              max_frontier_tries=self.max_frontier_tries,
-                             frontier_near_px=self.frontier_near_px)
+                             frontier_near_px=self.frontier_near_px,
+                             reach_near_px=self.reach_near_px if np.isfinite(targets[g][1]) else None)
             if goal.cell is not None and tour_f is not None and \
                     tour_f[1] * self.tour_frontier_weight < costs[goal.cell]:
                 info.update(goal_kind="frontier (on the way)")
@@ -382,8 +388,8 @@ class TopoStrategy:
             path: np.ndarray | None = None) -> Decision:
         """The decision for ``goal`` in room ``g``; door and frontier goals are logged (tried once / a few
         times)."""
-        if goal.kind == "frontier":  # counted per room (its first box stands for it)
-            self._log.tries.append((rooms.boxes[g][0], goal.kind))
+        if goal.kind in ("frontier", "nearest reachable"):  # counted per room (its first box stands for it)
+            self._log.tries.append((rooms.boxes[g][0], "frontier"))
         elif goal.kind == "door":
             self._log.tries.append((goal.door, goal.kind))
         info.update(goal_room=g, goal_box=box, target=nav.pos[("box", box)],

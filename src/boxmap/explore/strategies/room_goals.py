@@ -5,9 +5,10 @@ of them (C2). Its goal cell (:func:`goal_cell`) is, in order: the reachable cell
 boxes nearest to its Ĝ^nav position (where two of them cross first, ``junction_goals``: one measurement
 inside both); a cell in the last reachable door on the Ĝ^nav path to it that leads to a room not visited
 yet (the measurement there shows what lies behind it); the reachable frontier cell within
-``frontier_near_px`` of its boxes nearest to the position. Cells within ``revisit_px`` of a past
-measurement never count, a door is approached once, the frontier fallback ``max_frontier_tries`` times
-per room.
+``frontier_near_px`` of its boxes nearest to the position; with ``reach_near_px``, the reachable cell
+within that distance of its boxes nearest to the position (A* cannot reach the room yet: the robot goes
+as near as A*'s map lets it and measures there). Cells within ``revisit_px`` of a past measurement never
+count, a door is approached once, the two last fallbacks ``max_frontier_tries`` times per room.
 """
 
 from __future__ import annotations
@@ -144,7 +145,8 @@ def _door_cell(search: CellSearch, nav, box: int, topo, log: VisitLog, visited_g
 
 def goal_cell(nav, topo, log: VisitLog, box: int, boxes, costs: np.ndarray, past: np.ndarray,
               grid: np.ndarray | None, visited_groups: set[int], *, revisit_px: float, junction_goals: bool,
-              max_frontier_tries: int, frontier_near_px: float | None) -> Goal:
+              max_frontier_tries: int, frontier_near_px: float | None,
+              reach_near_px: float | None = None) -> Goal:
     """Where to measure next for the unvisited ``boxes`` of a room whose Ĝ^nav position is that of ``box``
     (the module docstring). ``costs``: path lengths on the accumulated map from the robot; ``past``: the
     measurement cells ``[P, 2]``; ``grid``: the map whose frontier cells the fallback takes (None: no
@@ -166,4 +168,8 @@ def goal_cell(nav, topo, log: VisitLog, box: int, boxes, costs: np.ndarray, past
     cell = search.nearest(fr)
     if cell is not None:
         return Goal(cell, "frontier")
+    if reach_near_px is not None:  # as near as A*'s map reaches: the scan there shows the way on
+        cell = search.nearest(search.boxes_mask(boxes, grow=float(reach_near_px)))
+        if cell is not None:
+            return Goal(cell, "nearest reachable")
     return Goal(None, "measured" if search.spent else "unreachable")
