@@ -1,8 +1,8 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
-Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split is
-``GENERATORS[generator](start + k, n_rooms)``: homes (the default) or offices. Folders (and their subfolders) hold plan files of any supported format
-and occupancy maps (:mod:`boxmap.world.worlds` reads both), taken in sorted order; a folder's files split
+Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split
+is ``GENERATORS[generator](start + k, n_rooms)``: homes (the default) or offices. Folders (and their
+subfolders) hold plan files of any supported format and occupancy maps (:mod:`boxmap.world.worlds` reads both), taken in sorted order; a folder's files split
 into train / val / test by a stable hash of each file's path relative to the folder (``FOLDER_SPLITS``),
 so a file keeps its split when files are added or removed.
 """
@@ -145,9 +145,9 @@ class MixedSource:
 def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
                split: str = "test", plans_split: str = "all",
                generator: str = "home") -> list[tuple[str, object]]:
-    """``[(name, Floorplan or Raster)]``: plans of ``split`` made by ``generator`` (``test``; ``val`` to tune
-    settings without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan and map files
-    of a folder, all of them or those of ``plans_split`` (:func:`plan_files`; read by
+    """``[(name, Floorplan or Raster)]``: plans of ``split`` made by ``generator`` (``test``; ``val`` to
+    tune settings without touching the test plans; 41 when ``n_plans`` is not given), or the readable plan
+    and map files of a folder, all of them or those of ``plans_split`` (:func:`plan_files`; read by
     :func:`~boxmap.world.worlds.read_world`; unreadable ones are skipped, a line on stderr)."""
     if plans:
         folder = Path(plans)
@@ -162,5 +162,6 @@ def load_plans(plans: str | None, n_plans: int | None, n_rooms: int = 5,
             raise BoxMapError(f"{folder}: no readable plan files{part}")
         return out
     generator_of(generator, "eval.generator")
-    source = PlanSource(int(n_plans or 41), split_start(split, "eval.split"), int(n_rooms), generator=generator)
+    source = PlanSource(int(n_plans or 41), split_start(split, "eval.split"), int(n_rooms),
+                        generator=generator)
     return [(source.name(k), source.get(k)) for k in range(len(source))]
