@@ -30,13 +30,22 @@ def _reference_runs(o: np.ndarray, f: np.ndarray, t: int, side) -> list[tuple[in
         c = j + 1
         if not (side[0] <= b - a <= side[1]) or a == 0 or b >= s:
             continue
-        if not (wo[a - 1, j] and wo[b, j]) or not (clear[a - 1, j] or clear[b, j]):
+        if not (wo[a - 1, j] and wo[b, j]) or not (_jamb(o, f, a - 1, j, t) or _jamb(o, f, b, j, t)):
             continue
         through = seen[a - 1, j] or seen[b, j] or seen[a:b, j].any()
         if not (f[a:b, j].any() and f[a:b, c + t].any()) or not through:
             continue
         out.append((j, a, b))
     return out
+
+
+def _jamb(o, f, e: int, j: int, t: int) -> bool:
+    """No wall right beside the end row ``e`` of the wall, free for ``JAMB_REACH_PX`` from it on a side."""
+    n, r = openings.JAMB_REACH_PX, j + 1 + t
+    if o[e, j] or o[e, r]:
+        return False
+    left = j - n + 1 >= 0 and f[e, j - n + 1:j + 1].all()
+    return bool(left or (r + n <= o.shape[1] and f[e, r:r + n].all()))
 
 
 def _maps(rng, n: int):

@@ -262,3 +262,26 @@ def test_seen_free_space_beyond_the_edge_keeps_it_where_it_is():
     box = np.array([4.0, 4.0, 60.0, 18.5])
     # beyond row 15: 9 wall hits and 20 free cells seen: the room goes on there, under min_share
     assert snap_box(box, g, min_seen=0.1)[3] == pytest.approx(18.5)
+
+
+@pytest.mark.parametrize("seed", [7, 15, 16, 21])  # offices whose corridor is 12 px wide
+def test_a_corridors_cross_section_is_no_door_even_where_its_walls_are_dotted(seed):
+    """An office's corridor is as narrow as a wide door: across it, between the corridor's walls, every
+    column looks like a gap in a wall. Fully measured, and with the corridor walls dotted as a grazing
+    laser leaves them, the openings are the office's doors and nothing else."""
+    from boxmap.world.office import random_office
+
+    plan = random_office(seed, 12)
+    world = rasterize(plan)
+    boxes, _, _ = door_openings(world.occupancy)
+    assert len(boxes) == len(world.door_boxes) and (iou(boxes, world.door_boxes).max(axis=0) > 0.99).all()
+    grid = world.occupancy.copy()
+    rng = np.random.default_rng(seed)
+    k = next(i for i, r in enumerate(plan.rooms) if r.category == "corridor")
+    _, y0, _, y1 = np.rint(world.room_boxes[world.room_box_room == k][0]).astype(int)
+    assert y1 - y0 <= 12  # within the length of a door opening
+    for row in (y0 - 1, y1):  # the corridor's two walls, two thirds of their pixels unseen from it
+        wall = grid[row] == OCCUPIED
+        grid[row, wall & (rng.random(grid.shape[1]) < 0.67)] = UNKNOWN
+    boxes, _, _ = door_openings(grid)
+    assert len(boxes) and (iou(boxes, world.door_boxes).max(axis=1) > 0.5).all()

@@ -21,8 +21,9 @@ def door_openings(
     An opening is a run of ``door_side`` px along a straight wall ``1..max_wall`` px thick where the wall
     pixels are measured free and the pixels on either side of the wall are not wall, with free measured
     on both sides (the laser saw through it), closed at both ends by wall (occupied across the whole
-    thickness) with no wall beside the wall at one end at least (a wall between two rooms, not the end
-    of a corridor). Unmeasured pixels beside the wall are allowed: a door seen at an angle shadows some.
+    thickness), one end at least a door's jamb (:func:`_jamb`: no wall right beside it and measured free
+    beside it for :data:`JAMB_REACH_PX`, a wall between two rooms, not the end of a corridor nor its
+    cross-section). Unmeasured pixels beside the wall are allowed: a door seen at an angle shadows some.
     Its box is the square of the run's length centred on the wall (the convention of the generator and
     the readers). Thicker walls win over thinner readings of the same opening; openings closer than
     1.5 px are one.
@@ -34,6 +35,29 @@ def door_openings(
         for t in range(max_wall, 0, -1):
             cands.extend(_openings_through_walls(o, f, t, axis, door_side))
     return _one_per_opening(cands)
+
+
+JAMB_REACH_PX = 8
+"""How far a door's jamb has measured free space beside it, on one side at least (:func:`_jamb`): more
+than a door's width, less than a room's depth."""
+
+
+@nb.njit(cache=True)
+def _jamb(o, f, e, j, c, t):  # pragma: no cover - compiled
+    """Whether row ``e``, the end of an opening through wall columns ``c .. c + t - 1`` (``j = c - 1`` and
+    ``c + t`` beside them), is the jamb of a door: no wall right beside it, and measured free for
+    :data:`JAMB_REACH_PX` pixels from it on one side (a room). A corridor's cross-section ends on the
+    corridor's walls, which run across it on both sides: wall beside it, unmeasured where the laser swept
+    them at a grazing angle, at most a door's width of free where they hold a door."""
+    w = o.shape[1]
+    r = c + t
+    if o[e, j] or o[e, r]:
+        return False
+    left = right = True
+    for k in range(JAMB_REACH_PX):
+        left = left and j - k >= 0 and f[e, j - k]
+        right = right and r + k < w and f[e, r + k]
+    return left or right
 
 
 @nb.njit(cache=True)
@@ -73,8 +97,8 @@ def _wall_runs(o, f, t, side_lo, side_hi):  # pragma: no cover - compiled
                     break
             if not closed:
                 continue
-            if (o[a0 - 1, j] or o[a0 - 1, r]) and (o[b, j] or o[b, r]):
-                continue  # wall beside the wall at both ends: a corridor's end, not a door
+            if not (_jamb(o, f, a0 - 1, j, c, t) or _jamb(o, f, b, j, c, t)):
+                continue  # neither end a wall going on between two rooms: a corridor's end or cross-section
             left = right = through = False
             for i2 in range(a0, b):
                 left = left or f[i2, j]
