@@ -112,3 +112,5 @@ def test_offices_mixed_into_the_training_stream_only():
     assert all(val.name(k).startswith("gen-") for k in range(len(val)))
     with pytest.raises(BoxMapError, match="data.mix_generated.generator"):
         BoxMapDataModule(mix_generated={"generator": "castle"})
+    with pytest.raises(BoxMapError, match=r"unknown data.mix_generated keys \['rooms'\]"):
+        BoxMapDataModule(mix_generated={"generator": "office", "rooms": 5})

@@ -23,6 +23,7 @@ from torch.utils.data import DataLoader
 from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.shards import ShardDataset
 from boxmap.data.stream import ExplorationCrops, collate
+from boxmap.errors import BoxMapError
 from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import SPLITS, MixedSource, PlanSource, generator_of
 
@@ -76,7 +77,10 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.plans = plans
         self.mix_plans = mix_plans
         self.mix_generated = dict(mix_generated) if mix_generated else None
-        if self.mix_generated:  # a bad name fails when the module is built, not in a data worker
+        if self.mix_generated:  # a bad key or name fails when the module is built, not in a data worker
+            unknown = sorted(set(self.mix_generated) - {"generator", "n_rooms"})
+            if unknown:
+                raise BoxMapError(f"unknown data.mix_generated keys {unknown} (known: generator, n_rooms)")
             generator_of(str(self.mix_generated.get("generator", "home")), "data.mix_generated.generator")
         self.seed = int(seed)
         self.explore = dict(explore or {})
