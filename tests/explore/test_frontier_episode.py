@@ -100,3 +100,13 @@ def test_cli_mode_reaches_the_graph_strategy(tmp_path):
     assert paper["memory_bytes"] < grid["memory_bytes"]
     with pytest.raises(SystemExit):
         explore_main([*args, "--mode", "papr", "--out", str(tmp_path / "bad")])
+
+
+def test_the_command_line_explores_a_generated_office(tmp_path):
+    """``--generator office --plan-seed S --rooms N``: the episode runs on that office and names it."""
+    from boxmap.world.office import random_office
+
+    assert explore_main(["--generator", "office", "--plan-seed", "5", "--rooms", "10", "--max-updates", "3",
+                         "--out", str(tmp_path)]) == 0
+    episode = json.loads((tmp_path / "episode.json").read_text())
+    assert episode["plan"] == random_office(5, 10).name and episode["updates"] == 3
