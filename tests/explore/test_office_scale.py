@@ -157,8 +157,7 @@ def test_a_room_beyond_the_measured_map_is_approached_as_near_as_astar_reaches()
 
     def run(**over):
         s = make_strategy("greedy_gt", **conf_settings("greedy_gt", over, "paper"))
-        res = run_episode(world, s, seed=0, keep_snapshots=False)
-        return res
+        return run_episode(world, s, seed=0, keep_snapshots=False)
 
     without, with_ = run(reach_near_px=None), run(reach_near_px=8.0)
     assert without.stop_reason == "unreachable" and without.coverage < 0.9

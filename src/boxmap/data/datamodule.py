@@ -28,6 +28,12 @@ from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.world.plans import SPLITS, MixedSource, PlanSource, generator_of
 
 
+def _room_count(n_rooms):
+    """Rooms per generated plan as :class:`~boxmap.world.plans.PlanSource` takes them: an int, or a tuple
+    ``(lo, hi)`` (a config's list)."""
+    return n_rooms if isinstance(n_rooms, int) else tuple(int(v) for v in n_rooms)
+
+
 class BoxMapDataModule(pl.LightningDataModule):
     """Args:
     batch_size, num_workers: of the loaders (workers shard the plans, see :mod:`boxmap.data.stream`).
@@ -72,16 +78,19 @@ class BoxMapDataModule(pl.LightningDataModule):
         self.batch_size = int(batch_size)
         self.num_workers = int(num_workers)
         self.gamma_px = float(gamma_px)
-        self.n_rooms = n_rooms if isinstance(n_rooms, int) else tuple(int(v) for v in n_rooms)
+        self.n_rooms = _room_count(n_rooms)
         self.shards = shards
         self.plans = plans
         self.mix_plans = mix_plans
-        self.mix_generated = dict(mix_generated) if mix_generated else None
-        if self.mix_generated:  # a bad key or name fails when the module is built, not in a data worker
-            unknown = sorted(set(self.mix_generated) - {"generator", "n_rooms"})
+        self.mix_generated = None
+        if mix_generated:  # a bad key or name fails when the module is built, not in a data worker
+            unknown = sorted(set(mix_generated) - {"generator", "n_rooms"})
             if unknown:
                 raise BoxMapError(f"unknown data.mix_generated keys {unknown} (known: generator, n_rooms)")
-            generator_of(str(self.mix_generated.get("generator", "home")), "data.mix_generated.generator")
+            generator = str(mix_generated.get("generator", "home"))
+            generator_of(generator, "data.mix_generated.generator")
+            self.mix_generated = {"generator": generator,
+                                  "n_rooms": _room_count(mix_generated.get("n_rooms", self.n_rooms))}
         self.seed = int(seed)
         self.explore = dict(explore or {})
         self.labels = dict(labels or {})
@@ -112,12 +121,8 @@ class BoxMapDataModule(pl.LightningDataModule):
             if self.mix_plans and split == "train":
                 source = MixedSource(source, PlanSource(folder=self.mix_plans, split="train"))
             if self.mix_generated and split == "train":
-                mix = self.mix_generated
-                rooms = mix.get("n_rooms", self.n_rooms)
-                rooms = rooms if isinstance(rooms, int) else tuple(int(v) for v in rooms)
-                source = MixedSource(source, PlanSource(
-                    n_plans=n_plans, seed_start=SPLITS[split][0], n_rooms=rooms,
-                    generator=str(mix.get("generator", "home"))))
+                source = MixedSource(source, PlanSource(n_plans=n_plans, seed_start=SPLITS[split][0],
+                                                        **self.mix_generated))
         cls, extra = ExplorationCrops, {}
         if self.selfpred:
 

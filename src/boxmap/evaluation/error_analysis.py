@@ -38,10 +38,9 @@ from boxmap.evaluation.room_errors import (
     doors_seen,
     room_classes,
 )
-from boxmap.evaluation.run import strategy_kwargs_of
+from boxmap.evaluation.run import plans_of, strategy_kwargs_of
 from boxmap.explore.batch import make_predictor, run_one
 from boxmap.explore.metrics import graph_room_masks, gt_room_masks
-from boxmap.world.plans import load_plans
 from boxmap.world.raster import rasterize
 
 DEFAULTS = ["eval.split=val", "eval.mode=paper", "eval.n_plans=10"]
@@ -112,8 +111,7 @@ def run_analysis(overrides: Sequence[str], out: Path, worst: int = 4, progress: 
     explore = OmegaConf.to_container(e.explore, resolve=True)
     predictors = {"network": make_predictor(e.get("weights"), float(e.threshold), "model"),
                   "ground truth": make_predictor(kind="oracle")}
-    plans = list(load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)), str(e.split),
-                            str(e.get("plans_split", "all")), str(e.get("generator", "home"))))
+    plans = plans_of(e)
     tasks = [(k, name, plan, j) for k, (name, plan) in enumerate(plans) for j in range(int(e.n_starts))]
     episodes, kept = [], []
     for k, name, plan, j in tqdm(tasks, desc="episodes", disable=not progress, file=sys.stderr):

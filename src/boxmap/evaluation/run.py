@@ -20,6 +20,13 @@ def _container(node) -> dict:
     return OmegaConf.to_container(node, resolve=True) if node is not None else {}
 
 
+def plans_of(e) -> list:
+    """The plans an ``eval`` config names (:func:`boxmap.world.plans.load_plans`): its folder or its
+    generated split, rooms and generator."""
+    return load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)), str(e.get("split", "test")),
+                      str(e.get("plans_split", "all")), str(e.get("generator", "home")))
+
+
 def strategy_kwargs_of(e, strategies) -> dict[str, dict]:
     """Per strategy, its keywords (:func:`boxmap.explore.settings.strategy_settings`) from
     ``eval.strategies_cfg``, ``eval.mapping``, ``eval.refine``, ``eval.mode`` and ``eval.strategy_kwargs``;
@@ -46,9 +53,7 @@ def evaluate(cfg) -> dict:
         torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
     # loaded here even with workers (they load their own): a missing weights file fails at once
     predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs)
-    plans = load_plans(e.get("plans"), e.get("n_plans"), int(e.get("n_rooms", 5)),
-                       str(e.get("split", "test")), str(e.get("plans_split", "all")),
-                       str(e.get("generator", "home")))
+    plans = plans_of(e)
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
     out = Path(cfg.out)
     check_run_config(out, cfg)  # a rerun into out reuses its episodes: only those of this configuration
