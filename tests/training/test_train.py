@@ -65,6 +65,7 @@ def test_smoke_writes_checkpoint_and_events_then_resumes(tmp_path, train_cfg):
         acc.Reload()
         tags |= set(acc.Tags().get("scalars", []))
     assert {"val/room_f1", "val/door_f1", "val/room_f1_refined", "val/door_f1_refined"} <= tags
+    assert {"val/gate_mean", "val/gates_open", "val/gates_undecided"} <= tags  # train/: every 20 steps
     # a killed run resumes where it stopped: train on to 6
     m2 = train(train_cfg(*over[:1], "trainer.max_steps=6", *over[2:], "ckpt_path=last"))
     assert m2["global_step"] == 6

@@ -4,6 +4,9 @@ Batches come from :func:`boxmap.data.stream.collate`: ``input [B, 2, S, S]``, ``
 ``targets`` (a list of per-sample box dicts). Logged:
 
 * ``train/loss`` and every loss term ``train/<term>``; ``val/...`` likewise;
+* the room existence gates ``q``: ``train/gate_mean`` (their mean), ``train/gates_open`` (queries with
+  ``q >= 0.5`` per crop) and ``train/gates_undecided`` (share of queries with ``0.1 < q < 0.9``);
+  ``val/...`` likewise. A collapse of the label-free objective shows here first: the gates close;
 * ``val/room_f1`` (room boxes at IoU >= 0.5), ``val/door_f1``, ``val/room_precision``, ``val/room_recall``,
   ``val/tsdf_mae`` (predicted rooms and doors rendered with hard gates vs. the ground truth), accumulated
   over the whole validation set; ``train/room_f1`` and ``train/tsdf_mae`` on the batches that log images;
@@ -30,6 +33,18 @@ from boxmap.model.postprocess import door_candidates, outputs_to_predictions
 from boxmap.model.weights import NEW_HEADS, load_net, load_weights
 from boxmap.objectives.metrics import door_counts, f1_scores, predicted_tsdf, prediction_counts, room_counts
 from boxmap.training.images import prediction_panel
+
+
+@torch.no_grad()
+def gate_stats(logits: torch.Tensor) -> dict[str, torch.Tensor]:
+    """``gate_mean``, ``gates_open`` (queries with ``q >= 0.5`` per crop) and ``gates_undecided`` (share of
+    queries with ``0.1 < q < 0.9``) of room existence logits ``[B, M]``."""
+    q = logits.detach().sigmoid()
+    return {
+        "gate_mean": q.mean(),
+        "gates_open": (q >= 0.5).sum(dim=-1).float().mean(),
+        "gates_undecided": ((q > 0.1) & (q < 0.9)).float().mean(),
+    }
 
 
 class BoxMapLitModule(pl.LightningModule):
@@ -104,6 +119,7 @@ class BoxMapLitModule(pl.LightningModule):
         )
         bs = batch["input"].shape[0]
         logs = {f"{stage}/{k.split('/', 1)[1]}": v.detach() for k, v in losses.items() if k != "loss/total"}
+        logs.update({f"{stage}/{k}": v for k, v in gate_stats(out["pred_logits"]).items()})
         on = {"on_step": stage == "train", "on_epoch": stage != "train", "batch_size": bs}
         self.log_dict(logs, prog_bar=False, **on)
         self.log(f"{stage}/loss", losses["loss/total"].detach(), prog_bar=True, **on)
