@@ -57,6 +57,22 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
     return argparse.ArgumentParser(prog=prog, description=description, formatter_class=HelpFormatter)
 
 
+class _WithoutJobErrorLine:
+    """``sys.stderr`` less the line Hydra writes before re-raising a job's exception ("Error executing job
+    with overrides: [...]"): the error's own line, or a bug's traceback, follows it."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        if text.startswith("Error executing job with overrides"):
+            return len(text)
+        return self._stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def run_hydra(main: Callable[[], object], config: str) -> int:
     """Call a ``@hydra.main`` function; a config that does not compose (a misspelled key or group option,
     an unparsable override) ends with one line naming ``config`` and the problem and exit code 2 instead of
@@ -66,14 +82,18 @@ def run_hydra(main: Callable[[], object], config: str) -> int:
         main()
         return 0
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra re-raises instead of printing its report and exiting 1
+    stderr = sys.stderr
+    sys.stderr = _WithoutJobErrorLine(stderr)  # ... after writing "Error executing job with overrides"
     try:
         main()
     except Exception as e:  # noqa: BLE001 - only composition errors and BoxMapErrors are reported here
         line = composition_error(e)
         if line is None:
             raise
-        print(f"error: {line if boxmap_error_of(e) is not None else f'{config}: {line}'}", file=sys.stderr)
+        print(f"error: {line if boxmap_error_of(e) is not None else f'{config}: {line}'}", file=stderr)
         return 2
+    finally:
+        sys.stderr = stderr
     return 0
 
 

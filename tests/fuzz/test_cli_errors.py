@@ -73,6 +73,7 @@ def test_every_cli_exits_2_with_one_line_naming_the_file(tmp_path):
         "train pretrained": ([*smoke, f"model.pretrained={files['evil']}"], str(files["evil"])),
         "train architecture": ([*smoke, f"model.pretrained={t}/paper.pt"], f"{t}/paper.pt"),
         "train resume": ([*smoke, f"ckpt_path={t}/bad.pt"], f"{t}/bad.pt"),
+        "train value": ([*smoke, "loss=paper", "loss.wall_region=outside"], "wall_region"),
         "bench sim": (["boxmap.bench", "sim", "--plan", f"{t}/bad.txt"], f"{t}/bad.txt"),
         "data stats": (["data_pipeline.stats", str(files["shards"])], str(files["shards"])),
         "data build": (["data_pipeline.build", "--split", "val", "--plans", "1", "--out", f"{t}/p.json"],
