@@ -19,6 +19,9 @@ weights:
   door_map_l1: 5.0
   door_map_giou: 2.0
   match_aux: 1.0          # DETR auxiliary losses of the earlier decoder layers (room terms, weighted as above)
+# the paper's wall term l_tsdf,W: over every non-free pixel (nonfree: walls and the outside alike) or over
+# the walls only (band: non-free pixels within gamma of free space, interior walls included)
+wall_region: nonfree
 # compute the inactive terms too, without gradient, to log them (costs a little time)
 log_all: true
 # door pairs are ~90% negatives: weight them down (DETR's eos_coef idea)

@@ -90,6 +90,29 @@ def test_tsdf_loss_zero_for_a_perfect_single_room():
     assert terms["l2"] > 0 and terms["wall"] > 0 and terms["wall"] <= terms["l2"]
 
 
+def test_wall_band_reads_the_walls_not_the_outside():
+    """``wall_region="band"``: an error beyond gamma outside the building is no wall error; an error on the
+    interior wall is one, under both readings of the paper's wall region."""
+    t = _target(_plans()[0])
+    rooms = t["room_boxes"]
+    far = torch.tensor([[0.0, 0.8, 0.3, 1.0]])  # a phantom box in the outside, > gamma from any free pixel
+    assert float(t["tsdf"][int(0.8 * N) :, : int(0.3 * N)].max()) == -1.0
+
+    def wall(boxes, region):
+        out = {"pred_logits": torch.full((1, boxes.shape[0]), 50.0), "pred_boxes": boxes[None],
+               "door_logits": torch.full((1, boxes.shape[0], boxes.shape[0]), -1e4),
+               "door_boxes": torch.zeros(1, boxes.shape[0], boxes.shape[0], 4)}
+        return TSDFLoss(gamma_px=4.0, wall_region=region)(out, t["tsdf"][None], t["input"][None])["wall"].item()
+
+    with_far = torch.cat([rooms, far])
+    assert wall(with_far, "nonfree") > 1e-3 and wall(with_far, "band") < 1e-10
+    union = torch.tensor([[float(rooms[:, 0].min()), float(rooms[:, 1].min()), float(rooms[:, 2].max()),
+                           float(rooms[:, 3].max())]])  # one box over both rooms: the interior wall is lost
+    assert wall(union, "band") > 1e-3 and wall(union, "nonfree") >= wall(union, "band")
+    with pytest.raises(ValueError, match="wall_region"):
+        TSDFLoss(wall_region="outside")
+
+
 def test_door_loss_prefers_the_true_door():
     plan = _plans()[0]
     t = _target(plan)

@@ -80,7 +80,10 @@ class TSDFLoss(nn.Module):
 
     * ``l2``: ``(y - y_hat)^2`` with ``y_hat`` eq. (4) over room boxes (gates ``q``) and, if
       ``doors_in_map``, door boxes (gates = door probabilities);
-    * ``wall``: the same on ground-truth wall pixels (``y <= 0``) only;
+    * ``wall``: the same on the ground-truth wall region only: with ``wall_region="nonfree"`` every pixel
+      that is not free (``y <= 0``: walls and the outside of the building, which the occupancy codes do
+      not tell apart), with ``"band"`` the non-free pixels within ``gamma`` of free space (``-1 < y <= 0``:
+      the walls themselves, interior walls included, and not the outside beyond them);
     * ``door``: ``W~ * (y~_doors - max_i p_i diamond_i)^2`` with ``y~_doors = relu(y - y_hat_rooms)``
       (room-only prediction, detached: the door term assumes the rooms and does not move them) and
       ``W~ = 1 + door_weight * [|y_hat_rooms| < near_zero or an input wall]``.
@@ -96,8 +99,12 @@ class TSDFLoss(nn.Module):
         door_weight: float = 4.0,
         near_zero: float = 0.25,
         doors_in_map: bool = True,
+        wall_region: str = "nonfree",
     ):
         super().__init__()
+        if wall_region not in ("nonfree", "band"):
+            raise ValueError(f"wall_region must be 'nonfree' or 'band', got {wall_region!r}")
+        self.wall_region = wall_region
         self.gamma_px, self.door_weight, self.near_zero = (
             float(gamma_px),
             float(door_weight),
@@ -118,7 +125,8 @@ class TSDFLoss(nn.Module):
         )
         err = (tsdf - pred) ** 2
         l2 = err.mean(dim=(-2, -1))
-        wall = (err * (tsdf <= 0)).mean(dim=(-2, -1))
+        walls = (tsdf <= 0) & (tsdf > -1) if self.wall_region == "band" else tsdf <= 0
+        wall = (err * walls).mean(dim=(-2, -1))
         rooms_d = rooms.detach()
         y_doors = F.relu(tsdf - rooms_d)
         diamonds = composite_diamond(db, dp, h, w, self.gamma_px)
@@ -290,7 +298,7 @@ class BoxMapCriterion(nn.Module):
             ``weights``: the one place they are set).
         gamma_px: TSDF truncation in pixels; must match the targets' ``tsdf``.
         hybrid_switch_step, hybrid_fade_steps, hybrid_floor: see ``mode``.
-        door_weight, near_zero, doors_in_map: of :class:`TSDFLoss`.
+        door_weight, near_zero, doors_in_map, wall_region: of :class:`TSDFLoss`.
         cost_class, cost_bbox, cost_giou: of :class:`~boxmap.objectives.matcher.HungarianMatcher`.
         eos_coef, door_neg_weight: of :class:`MatchedBoxLoss`.
         log_all: also compute the inactive terms (without gradient) for logging; matched terms need the
@@ -312,6 +320,7 @@ class BoxMapCriterion(nn.Module):
         door_weight: float = 4.0,
         near_zero: float = 0.25,
         doors_in_map: bool = True,
+        wall_region: str = "nonfree",
         cost_class: float = 1.0,
         cost_bbox: float = 5.0,
         cost_giou: float = 2.0,
@@ -335,7 +344,7 @@ class BoxMapCriterion(nn.Module):
         self.hybrid_fade_steps = max(int(hybrid_fade_steps), 1)
         self.hybrid_floor = float(hybrid_floor)
         self.log_all = log_all
-        self.tsdf_loss = TSDFLoss(gamma_px, door_weight, near_zero, doors_in_map)
+        self.tsdf_loss = TSDFLoss(gamma_px, door_weight, near_zero, doors_in_map, wall_region)
         self.iou_loss = IoULoss()
         self.gate_loss = GateLoss()
         self.matched_loss = MatchedBoxLoss(
