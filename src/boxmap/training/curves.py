@@ -27,6 +27,21 @@ DEFAULT_TAGS = (
 )
 """What the curves show without ``--tags``: validation quality, and the gates a collapse closes."""
 
+TITLES = {
+    "val/room_f1": "validation room F1 (IoU >= 0.5)",
+    "val/door_f1": "validation door F1 (network alone)",
+    "val/room_f1_refined": "validation room F1, refined",
+    "val/door_f1_refined": "validation door F1, refined",
+    "val/tsdf_mae": "validation TSDF MAE (/gamma)",
+    "train/gate_mean": "mean room gate q (training batches)",
+    "train/gates_open": "room gates q >= 0.5 per crop (training)",
+    "train/gates_undecided": "share of gates with 0.1 < q < 0.9 (training)",
+    "val/gate_mean": "mean room gate q (validation)",
+    "val/gates_open": "room gates q >= 0.5 per crop (validation)",
+    "train/loss": "training loss (weighted total)",
+}
+"""Panel titles of the tags training logs (``boxmap.training.module``); any other tag is its own title."""
+
 
 def read_scalars(run: str | Path, tags: Sequence[str]) -> dict[str, list[tuple[int, float]]]:
     """``{tag: [(step, value), ...]}`` of a run folder's TensorBoard events, sorted by step; a tag the run
@@ -67,7 +82,7 @@ def curves_figure(runs: dict[str, dict[str, list[tuple[int, float]]]], tags: Seq
             if pts:
                 steps, values = zip(*pts, strict=True)
                 ax.plot(steps, values, "-o" if len(pts) < 30 else "-", ms=3, lw=1.2, label=label)
-        ax.set_title(tag, fontsize=10)
+        ax.set_title(TITLES.get(tag, tag), fontsize=10)
         ax.set_xlabel("training step")
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[n:]:
