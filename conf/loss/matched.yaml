@@ -7,8 +7,11 @@ weights:
   l2: 1.0
   wall: 1.0
   door: 1.0
-  iou: 1.0
-  gate: 1.0
+  # the paper adds L_TSDF + L_IoU + L_Gate 1:1:1; our TSDF is divided by gamma (4 px), so with the paper's
+  # TSDF in pixels that is 1 : 1/gamma^2 : 1/gamma^2 here (at 1:1:1 one box over the whole free space
+  # costs less than the rooms: docs/results.md, "The label-free objective: its weights")
+  iou: 0.0625
+  gate: 0.0625
   match_l1: 5.0
   match_giou: 2.0
   match_ce: 1.0

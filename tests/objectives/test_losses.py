@@ -113,6 +113,38 @@ def test_wall_band_reads_the_walls_not_the_outside():
         TSDFLoss(wall_region="outside")
 
 
+def _paper_total(boxes, gates_open, door_boxes, weights, m=10):
+    """The paper objective's total on one plan for given room boxes (gates 1) and door boxes."""
+    t = _target(_plans()[0])
+    n = boxes.shape[0]
+    pb = torch.zeros(1, m, 4)
+    pb[0, :n] = boxes
+    logits = torch.full((1, m), -30.0)
+    logits[0, :n] = 30.0 if gates_open else -30.0
+    dl, db = torch.full((1, m, m), -30.0), torch.zeros(1, m, m, 4)
+    for k, d in enumerate(door_boxes):
+        dl[0, 0, k + 1] = dl[0, k + 1, 0] = 30.0
+        db[0, 0, k + 1] = db[0, k + 1, 0] = d
+    crit = BoxMapCriterion("paper", weights, log_all=False)
+    out = {"pred_logits": logits, "pred_boxes": pb, "door_logits": dl, "door_boxes": db}
+    return float(crit(out, [t])["loss/total"])
+
+
+def test_the_paper_objective_at_its_configured_weights_prefers_the_rooms_to_the_outline():
+    """At 1:1:1 (TSDF / gamma units) the gate's sparsity makes one box over both rooms cheaper than the two
+    rooms and their door, the collapse of docs/results.md; at the configured weights the rooms win."""
+    t = _target(_plans()[0])
+    rooms, doors = t["room_boxes"], t["door_boxes"]
+    union = torch.cat([rooms[:, :2].min(0).values, rooms[:, 2:].max(0).values])[None]
+    configured = OmegaConf.to_container(compose("config", ["loss=paper"]).loss.weights)
+    ones = {**configured, "l2": 1.0, "wall": 1.0, "door": 1.0, "iou": 1.0, "gate": 1.0}
+    for weights, rooms_win in ((configured, True), (ones, False)):
+        g, u = _paper_total(rooms, True, doors, weights), _paper_total(union, True, [], weights)
+        assert (g < u) == rooms_win, (weights["gate"], g, u)
+    g, u = _paper_total(rooms, True, doors, configured), _paper_total(union, True, [], configured)
+    assert u - g > 0.2 * u  # with a margin
+
+
 def test_door_loss_prefers_the_true_door():
     plan = _plans()[0]
     t = _target(plan)
