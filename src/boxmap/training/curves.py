@@ -76,12 +76,14 @@ def curves_figure(runs: dict[str, dict[str, list[tuple[int, float]]]], tags: Seq
     cols = min(3, n)
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.1 * rows), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, tag in zip(axes.flat, tags, strict=False):
-        for label, scalars in runs.items():
+        for k, (label, scalars) in enumerate(runs.items()):  # a run keeps its colour in every panel
             pts = scalars.get(tag)
             if pts:
                 steps, values = zip(*pts, strict=True)
-                ax.plot(steps, values, "-o" if len(pts) < 30 else "-", ms=3, lw=1.2, label=label)
+                ax.plot(steps, values, "-o" if len(pts) < 30 else "-", ms=3, lw=1.2, label=label,
+                        color=colours[k % len(colours)])
         ax.set_title(TITLES.get(tag, tag), fontsize=10)
         ax.set_xlabel("training step")
         ax.grid(alpha=0.3)
