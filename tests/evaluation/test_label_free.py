@@ -32,3 +32,13 @@ def test_ground_truth_boxes_explain_the_tsdf_and_one_box_covers_the_free_space()
     assert torch.allclose(outs["one box over the free space"]["pred_boxes"][0, 0],
                           torch.tensor([4 / N, 4 / N, 60 / N, 40 / N]))
     assert float(gt["loss/gate"]) > float(one["loss/gate"])  # two open gates against one
+
+
+def test_help_explains_the_command(capsys):
+    import pytest
+
+    from boxmap.evaluation.label_free import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0 and "one box over the free space" in capsys.readouterr().out

@@ -44,3 +44,11 @@ def test_a_folder_without_events_is_one_line_and_exit_2(tmp_path, capsys):
     assert err.count("\n") == 0 and "empty" in err and "no TensorBoard event files" in err
     assert cli.run(main, [str(tmp_path / "a"), str(tmp_path / "b"), "--labels", "one",
                           "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_help_explains_the_command(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0 and "TensorBoard" in capsys.readouterr().out
