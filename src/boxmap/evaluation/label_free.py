@@ -54,6 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import hydra
 
     from boxmap.model.weights import load_net
+    from boxmap.training.module import BoxMapLitModule
 
     p = cli.parser("python -m boxmap.evaluation.label_free",
                    "The paper objective's terms of ground-truth boxes, one box over the free space and "
@@ -77,8 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     n = 0
     with torch.no_grad():
         for batch in dm.val_dataloader():
-            targets = [{**t, "tsdf": batch["tsdf"][i], "input": batch["input"][i]}
-                       for i, t in enumerate(batch["targets"])]
+            targets = BoxMapLitModule.targets_of(batch)
             outs = {**reference_outputs(batch, m), **{w: net(batch["input"]) for w, net in nets.items()}}
             for name, out in outs.items():
                 terms = crit(out, targets)
