@@ -52,3 +52,17 @@ def test_help_explains_the_command(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--help"])
     assert e.value.code == 0 and "TensorBoard" in capsys.readouterr().out
+
+
+def test_the_legend_names_runs_that_logged_different_tags(tmp_path, monkeypatch):
+    from boxmap.training import curves
+
+    seen, real = {}, curves.save_figure
+
+    def keep(fig, plt, out, rect):
+        seen["labels"] = [t.get_text() for t in fig.legends[0].get_texts()]
+        return real(fig, plt, out, rect)
+
+    monkeypatch.setattr(curves, "save_figure", keep)
+    curves.curves_figure({"a": {"x": [(0, 1.0)]}, "b": {"y": [(0, 2.0)]}}, ["x", "y"], tmp_path / "l.png")
+    assert seen["labels"] == ["a", "b"]

@@ -89,10 +89,11 @@ def curves_figure(runs: dict[str, dict[str, list[tuple[int, float]]]], tags: Seq
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
-    handles, labels = axes.flat[0].get_legend_handles_labels()
+    legend = {}  # every run that drew a line in any panel, once
     for ax in axes.flat:
-        if len(ax.get_legend_handles_labels()[0]) > len(handles):
-            handles, labels = ax.get_legend_handles_labels()
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            legend.setdefault(label, handle)
+    labels, handles = list(legend), list(legend.values())
     if handles:
         fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=9)
     if title:
