@@ -16,3 +16,5 @@ door_check_ext_px: 2           # the door check's region: the door box extended 
 min_side_px: 2.0               # boxes thinner than this are dropped
 max_occupied_share: 0.5        # a box with more of its known cells occupied is contradicted ...
 min_known_share: 0.25          # ... once this share of it is known
+keep_measured: 0.7             # with the scan (paper/compact): a stored box a scan showed free for this share (null: off)
+keep_measured_side_px: 6.0     # ... keeps its part outside a new prediction that leaves it out, sides this long

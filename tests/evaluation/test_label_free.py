@@ -3,7 +3,7 @@
 import torch
 
 from boxmap.evaluation.label_free import reference_outputs
-from boxmap.objectives.losses import BoxMapCriterion, LOSS_TERMS
+from boxmap.objectives.losses import LOSS_TERMS, BoxMapCriterion
 from boxmap.world.floorplan import Box, Door, Floorplan, Room
 from boxmap.world.grid import GridSpec
 from boxmap.world.raster import rasterize

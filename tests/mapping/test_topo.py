@@ -227,3 +227,59 @@ def test_without_rooms_drops_the_boxes_their_doors_and_edges_and_leaves_the_grap
     assert set(h.rooms) == {0, 2} and not h.doors and not h.same_room
     assert set(g.rooms) == {0, 1, 2} and len(g.doors) == 1 and g.same_room == {(1, 2)}
     assert h.render()[5, 30] != g.render()[5, 30]  # the dropped box is no longer free
+
+
+def _scan_of(shape, free_boxes):
+    """A scan's world map: FREE in ``free_boxes`` (world pixels), UNKNOWN elsewhere."""
+    scan = np.full(shape, UNKNOWN, np.uint8)
+    for u0, v0, u1, v1 in free_boxes:
+        scan[v0:v1, u0:u1] = FREE
+    return scan
+
+
+@pytest.mark.parametrize("keep", [None, 0.7])
+def test_a_measured_leg_of_an_l_room_outlives_a_prediction_that_leaves_it_out(keep):
+    """An L room as a tall box (its leg, measured by the first scan) and a wide one; a later crop predicts the
+    wide box only, which overrides the tall one. With ``keep_measured`` the leg outside the wide box stays,
+    reaching one pixel into it (one room); without, the measured leg is erased."""
+    shape, pose = (120, 120), (60, 60)
+    tall, wide = [20, 20, 50, 90], [20, 60, 90, 90]
+    t = TopoGraph(shape, keep_measured=keep)
+    t.update(crop_pred([tall, wide], pose), pose, scan=_scan_of(shape, [tall, wide]))
+    assert len(t.rooms) == 2 and len(t.room_groups()) == 1
+    assert all(r.measured == pytest.approx(1.0) for r in t.rooms.values())
+    t.update(crop_pred([wide], pose), pose, scan=_scan_of(shape, [[60, 60, 90, 90]]))
+    boxes = sorted(r.box.tolist() for r in t.rooms.values())
+    if keep is None:
+        np.testing.assert_allclose(boxes, [wide], atol=1e-4)
+        return
+    np.testing.assert_allclose(boxes, [[20, 20, 50, 61], wide], atol=1e-4)  # the leg, 1 px into the wide box
+    assert len(t.room_groups()) == 1
+    free = t.free_mask()
+    assert free[20:60, 20:50].all()  # the leg's free space is still drawn
+
+
+def test_a_box_no_scan_measured_is_forgotten_as_before():
+    """A stored box only the network drew (no scan showed it free) goes when a new box overrides it, rule or
+    not; so does the part of a measured box that the cut leaves mostly unmeasured."""
+    shape, pose = (120, 120), (60, 60)
+    tall, wide = [20, 20, 50, 90], [20, 60, 90, 90]
+    t = TopoGraph(shape, keep_measured=0.7)
+    t.update(crop_pred([tall, wide], pose), pose, scan=_scan_of(shape, [wide]))  # the leg never seen
+    assert t.rooms[0].measured == pytest.approx(30 / 70, abs=0.02)  # 30 of the tall box's 70 rows
+    t.update(crop_pred([wide], pose), pose, scan=_scan_of(shape, [wide]))
+    np.testing.assert_allclose([r.box for r in t.rooms.values()], [wide], atol=1e-4)
+
+
+def test_what_a_box_measured_carries_over_to_the_box_that_replaces_it_at_worst():
+    """A new box matched to a stored one keeps, of the stored box's measured share, what is certain to lie
+    inside the new box (every pixel of the stored box it leaves out may have been a measured one)."""
+    shape, pose = (120, 120), (60, 60)
+    t = TopoGraph(shape, keep_measured=0.7)
+    t.update(crop_pred([[20, 20, 60, 60]], pose), pose, scan=_scan_of(shape, [[20, 20, 60, 60]]))
+    t.update(crop_pred([[20, 20, 60, 70]], pose), pose, scan=_scan_of(shape, []))
+    (r,) = t.rooms.values()
+    assert r.measured == pytest.approx(40 * 40 / (40 * 50), abs=0.02)
+    t.update(crop_pred([[30, 20, 60, 70]], pose), pose, scan=_scan_of(shape, []))
+    (r,) = t.rooms.values()
+    assert r.measured == pytest.approx((0.8 * 2000 - 500) / 1500, abs=0.02)

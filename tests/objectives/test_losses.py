@@ -102,7 +102,8 @@ def test_wall_band_reads_the_walls_not_the_outside():
         out = {"pred_logits": torch.full((1, boxes.shape[0]), 50.0), "pred_boxes": boxes[None],
                "door_logits": torch.full((1, boxes.shape[0], boxes.shape[0]), -1e4),
                "door_boxes": torch.zeros(1, boxes.shape[0], boxes.shape[0], 4)}
-        return TSDFLoss(gamma_px=4.0, wall_region=region)(out, t["tsdf"][None], t["input"][None])["wall"].item()
+        loss = TSDFLoss(gamma_px=4.0, wall_region=region)
+        return loss(out, t["tsdf"][None], t["input"][None])["wall"].item()
 
     with_far = torch.cat([rooms, far])
     assert wall(with_far, "nonfree") > 1e-3 and wall(with_far, "band") < 1e-10

@@ -31,7 +31,8 @@ def graph_step(topo: TopoGraph, predictor, inputs: np.ndarray, pose_rc, measured
     confirm its own hypotheses. A room no measurement of ``poses`` (world cells) was taken in must also show
     ``exact_ring`` of the one-pixel ring around its box measured there (wall, a grazed wall's dots
     mended, or free space through a doorway): the rendering draws a wall around every box, and a room
-    counted exact from a doorway counts as visited.
+    counted exact from a doorway counts as visited. The graph also records from it how much of each room box
+    was measured (:attr:`boxmap.mapping.topo.TopoGraph.keep_measured`).
 
     ``predictor``: anything with ``predict(inputs, pose_rc) -> CropPrediction``
     (:mod:`boxmap.mapping.predictors`)."""
@@ -47,7 +48,7 @@ def graph_step(topo: TopoGraph, predictor, inputs: np.ndarray, pose_rc, measured
                 whole &= _entered(boxes, poses, pose_rc, scan.shape[0]) | (
                     ring_fraction(boxes, mend_walls(scan) != UNKNOWN) >= exact_ring)
             pred = replace(pred, room_exact=np.asarray(pred.room_exact, bool) & whole)
-    topo.update(pred, pose_rc, check_map=measured if check_map is None else check_map)
+    topo.update(pred, pose_rc, check_map=measured if check_map is None else check_map, scan=exact_evidence)
     return pred
 
 

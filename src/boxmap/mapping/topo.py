@@ -27,7 +27,10 @@ Update (:meth:`TopoGraph.update`, one call per measurement)
        (less than ``forget_visible`` of their area inside it): this is how Ĝ_{t-1} survives outside the
        field of view. Unmatched boxes the crop saw (``>= forget_visible`` inside) are dropped, and so are
        unmatched boxes that a new box covers for at least half of the smaller of the two (the stored box
-       counted inside the crop only): the newer prediction wins a conflict.
+       counted inside the crop only): the newer prediction wins a conflict. Given the scan (the paper's
+       protocol), a dropped box that one scan showed free for ``keep_measured`` of its area keeps its part
+       outside the new boxes (when that part is still certain to be measured for that share), reaching one
+       pixel into the new boxes of its room: the rendered graph is the only memory of what was measured.
     4. Doors follow the same rules (matched by IoU >= ``door_iou_match`` or centre distance below half a
        side); a door's two room ids are the ids of the boxes it connects after step 2. Doors whose rooms are
        gone are dropped.
@@ -120,6 +123,15 @@ class TopoGraph:
     min_side_px: float = 2.0
     max_occupied_share: float = 0.5
     min_known_share: float = 0.25
+    keep_measured: float | None = 0.7
+    """Step 3 when :meth:`update` is given the scan (exploration in ``paper``/``compact`` mode): an
+    unmatched stored box that one scan showed free for at least this share is not dropped for what the crop
+    saw or a new box overrides; its part outside the new boxes stays
+    (:func:`boxmap.mapping.topo_update.forget_rooms`). The rendered graph is the only memory of the free
+    space measured, and a prediction that leaves out a measured part of a room (the leg of an L) would
+    erase it. None: off."""
+    keep_measured_side_px: float = 6.0
+    """... when that part has sides of at least this many pixels."""
     rooms: dict[int, RoomBox] = field(default_factory=dict)
     doors: dict[int, DoorBox] = field(default_factory=dict)
     same_room: set = field(default_factory=set)
@@ -167,9 +179,13 @@ class TopoGraph:
         return np.array([c0, r0, c0 + s, r0 + s], dtype=np.float64)
 
     # --- update ----------------------------------------------------------------------------------------
-    def update(self, pred, pose_rc, check_map: np.ndarray | None = None) -> dict:
+    def update(self, pred, pose_rc, check_map: np.ndarray | None = None,
+               scan: np.ndarray | None = None) -> dict:
         """Merge a :class:`~boxmap.model.postprocess.CropPrediction` made at robot cell ``pose_rc`` into the
         graph (steps 1-6 of the module docstring, :mod:`boxmap.mapping.topo_update`).
+
+        ``scan``: the world map of this measurement alone (uint8 codes), which says how much of each box was
+        measured (:attr:`RoomBox.measured`, for :attr:`keep_measured`).
 
         Returns ``{"room_ids": [...], "door_ids": [...]}``: the node id each predicted room (its first part
         when a wall split it) and door ended up as (``-1`` where dropped), for pictures and tests.
@@ -181,9 +197,10 @@ class TopoGraph:
         alias, kept = drop_duplicates(new.boxes, new.scores, new.ok, self.iou_match, self.nms_iomin)
         # 2. kept new boxes replace the stored ones they match
         old_ids, new_id = match_stored_rooms(self, new.boxes, kept, win)
-        touched = place_rooms(self, new, kept, new_id, win)
+        groups_before = self.room_groups()
+        touched = place_rooms(self, new, kept, new_id, win, scan)
         # 3. unmatched stored boxes: forget what the crop saw or what a new box overrides
-        forget_rooms(self, old_ids, touched, win, check_map)
+        forget_rooms(self, old_ids, touched, win, check_map, groups_before)
         part_ids, rooms = room_ids(self, new, alias, new_id)
         # 4. doors
         db, dr, ds = predicted_doors(self, pred, pose_rc, new)

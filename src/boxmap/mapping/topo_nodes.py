@@ -15,6 +15,9 @@ class RoomBox:
     """Index of the update that last predicted it."""
     exact: bool = False
     """Measured whole (:func:`boxmap.mapping.whole_rooms.closed_rooms`): kept until the map contradicts it."""
+    measured: float = 0.0
+    """Share of the box one scan showed free (the largest over the updates that placed it; 0 without the
+    scan: :attr:`boxmap.mapping.topo.TopoGraph.keep_measured`)."""
 
 
 @dataclass

@@ -11,10 +11,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from boxmap.geometry.pixel_boxes import box_area_np, box_center, intersection_np, iou_np, point_box_distance
+from boxmap.geometry.pixel_boxes import (
+    box_area_np,
+    box_cells,
+    box_center,
+    intersection_np,
+    iou_np,
+    point_box_distance,
+)
 from boxmap.mapping.topo_nodes import DoorBox, RoomBox
 from boxmap.mapping.whole_rooms import trim_out
-from boxmap.world.grid import crop_to_world
+from boxmap.world.grid import FREE, crop_to_world
 
 
 @dataclass
@@ -143,10 +150,11 @@ def match_stored_rooms(g, rb, kept: list[int], win) -> tuple[list[int], dict[int
     return old_ids, new_id
 
 
-def place_rooms(g, new: NewRooms, kept: list[int], new_id: dict[int, int], win) -> set[int]:
+def place_rooms(g, new: NewRooms, kept: list[int], new_id: dict[int, int], win,
+                scan: np.ndarray | None = None) -> set[int]:
     """Store the kept rows: a matched one replaces its stored box (keeping the id, the old extent beyond
     the crop border and a box measured whole), the others are added (``new_id`` gets their ids). Returns
-    the ids stored."""
+    the ids stored. ``scan``: this measurement's map, for :attr:`RoomBox.measured`."""
     touched: set[int] = set()
     for i in kept:
         box = new.boxes[i].copy()
@@ -165,19 +173,43 @@ def place_rooms(g, new: NewRooms, kept: list[int], new_id: dict[int, int], win) 
             if g.rooms[k].exact and not new.exact[i]:
                 box = ob  # measured whole before: the network does not move it
             exact = bool(new.exact[i] or g.rooms[k].exact)
-            g.rooms[k] = RoomBox(box, float(new.scores[i]), g.n_updates, exact)
+            # what the old box had measured carries over to the part of the new one inside it (at worst)
+            carried = measured_within(g.rooms[k].measured, ob, float(intersection_np(box, ob)[0, 0]),
+                                      float(box_area_np(box)[0]))
+            g.rooms[k] = RoomBox(box, float(new.scores[i]), g.n_updates, exact,
+                                 max(free_share(box, scan), carried))
         else:
             k = g.add_room(box, new.scores[i], new.exact[i])
+            g.rooms[k].measured = free_share(box, scan)
             new_id[i] = k
         touched.add(k)
     return touched
 
 
+def measured_within(measured: float, box, inside: float, area: float) -> float:
+    """The least share of a region of ``area`` pixels measured free, when ``inside`` pixels of it lie in
+    ``box``, which was measured free for the share ``measured``: every pixel of ``box`` left out may have
+    been a measured one."""
+    a = float(box_area_np(box)[0])
+    return float(np.clip((measured * a - (a - inside)) / max(area, 1e-9), 0.0, 1.0))
+
+
+def free_share(box, scan: np.ndarray | None) -> float:
+    """Share of the cells of ``box`` FREE on ``scan`` (0 without one)."""
+    if scan is None:
+        return 0.0
+    cells = scan[box_cells(box, scan.shape)]
+    return float((cells == FREE).mean()) if cells.size else 0.0
+
+
 # --- step 3: unmatched stored boxes ----------------------------------------------------------------------
-def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.ndarray | None) -> None:
+def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.ndarray | None,
+                 groups_before=()) -> None:
     """Drop the unmatched stored boxes the crop saw or a new box overrides, and stored boxes the map now
-    contradicts."""
-    new_boxes = np.array([g.rooms[k].box for k in touched]).reshape(-1, 4)
+    contradicts. With :attr:`~boxmap.mapping.topo.TopoGraph.keep_measured`, a box one scan showed free for
+    that share keeps its part outside the new boxes instead (:func:`measured_rest`)."""
+    new_ids = sorted(touched)
+    new_boxes = np.array([g.rooms[k].box for k in new_ids]).reshape(-1, 4)
     ids = [k for k in old_ids if k not in touched]
     boxes = np.array([g.rooms[k].box for k in ids], dtype=np.float64).reshape(-1, 4)
     seen = intersection_np(boxes, win)[:, 0]
@@ -185,12 +217,49 @@ def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.nd
     if len(new_boxes):  # a new box covers half of the smaller of it and the stored box's part in view
         smaller = np.minimum(seen[:, None], box_area_np(new_boxes)[None])
         drop |= ((intersection_np(boxes, new_boxes) >= 0.5 * smaller) & (smaller > 0)).any(axis=1)
+    group_of = {k: n for n, grp in enumerate(groups_before) for k in grp}
     for k, d in zip(ids, drop, strict=True):
-        if d and not g.rooms[k].exact:  # measured whole: only the map can take it back (below)
+        if not d or g.rooms[k].exact:  # measured whole: only the map can take it back (below)
+            continue
+        rest = None
+        if g.keep_measured is not None and g.rooms[k].measured >= g.keep_measured:
+            same = [n for n, j in enumerate(new_ids) if j in group_of and group_of[j] == group_of.get(k)]
+            rest = measured_rest(g.rooms[k].box, new_boxes, same, g.keep_measured_side_px)
+        if rest is not None:
+            m = measured_within(g.rooms[k].measured, g.rooms[k].box, float(box_area_np(rest)[0]),
+                                float(box_area_np(rest)[0]))
+            rest = rest if m >= g.keep_measured else None
+        if rest is None:
             del g.rooms[k]
+        else:
+            g.rooms[k].box, g.rooms[k].measured = rest, m
     if check_map is not None:  # the map grows: stored boxes it now contradicts go
         for k in [k for k, r in g.rooms.items() if g.contradicted(r.box, check_map)]:
             del g.rooms[k]
+
+
+def measured_rest(box, new_boxes: np.ndarray, same_room: list[int], min_side: float) -> np.ndarray | None:
+    """The part of a measured stored ``box`` outside ``new_boxes`` (the largest rectangle
+    :func:`~boxmap.mapping.whole_rooms.trim_out` leaves; None when no part has sides of ``min_side``),
+    reaching one pixel back into the rows ``same_room`` of ``new_boxes`` it was cut by (boxes of its room
+    before the update), so that the two stay one room (the update's step 5 needs an overlap)."""
+    rest = trim_out(box, new_boxes, min_side, min_keep=0.0)
+    if rest is None:
+        return None
+    rest = rest.copy()
+    for n in same_room:
+        c = new_boxes[n]
+        if min(rest[3], c[3]) - max(rest[1], c[1]) > 0:  # beside it along u
+            if abs(rest[0] - c[2]) < 1e-6:
+                rest[0] = max(box[0], rest[0] - 1)
+            elif abs(rest[2] - c[0]) < 1e-6:
+                rest[2] = min(box[2], rest[2] + 1)
+        if min(rest[2], c[2]) - max(rest[0], c[0]) > 0:  # beside it along v
+            if abs(rest[1] - c[3]) < 1e-6:
+                rest[1] = max(box[1], rest[1] - 1)
+            elif abs(rest[3] - c[1]) < 1e-6:
+                rest[3] = min(box[3], rest[3] + 1)
+    return rest
 
 
 def room_ids(g, new: NewRooms, alias, new_id: dict[int, int]) -> tuple[list[int], list[int]]:
