@@ -21,6 +21,7 @@ tour_frontiers: true       # open frontiers compete with the rooms during the to
 tour_frontier_weight: 1.0  # ... at this weight on their path length
 finish_lam: 0.05           # information-gain weight of the finishing frontiers' reward
 finish_known_share: 0.95   # a room box hides its frontiers once this share of it is known
+known_on_scan: true        # paper/compact: a box the robot stands in hides the scan's frontiers in it once the scan knows finish_known_share
 finish_edge_px: 0.0        # frontiers this far inside a room box's edge still count
 finish_fringe_px: 0.0      # a frontier this near a room box measured from inside, seen from there, is explained (0: off)
 final_refine: true         # the final map is the graph checked once against the accumulated map

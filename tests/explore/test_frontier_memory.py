@@ -4,10 +4,10 @@ ones a room box explains, and which cells of a scan's frontier count as 'the las
 import numpy as np
 
 from boxmap.explore.strategies.frontier_memory import hypothesis_frontiers, scan_range_frontiers
-from boxmap.explore.strategies.graph_frontiers import open_frontiers
+from boxmap.explore.strategies.graph_frontiers import open_frontiers, unseen_where_standing
 from boxmap.mapping.topo import TopoGraph
 from boxmap.pathing import Frontier, find_frontiers
-from boxmap.world.grid import FREE, UNKNOWN
+from boxmap.world.grid import FREE, OCCUPIED, UNKNOWN
 
 
 def _frontier(cells) -> Frontier:
@@ -100,3 +100,24 @@ def test_the_fringe_rule_explains_a_strip_beside_a_measured_room_and_nothing_els
     assert left(0.0) == everything
     assert left(3.0) == sorted((int(f.goal[0]), int(f.goal[1])) for f in (beyond, other))
     assert left(3.0, range_px=15.0) == everything  # the strip lies beyond the laser's reach from the pose
+
+
+def test_the_scan_frontiers_in_the_box_the_robot_stands_in_count_while_the_scan_sees_too_little_of_it():
+    """The network's box runs past a wall the scan saw at a grazing angle (a dotted line, the doorway below
+    it unseen): on M̂_topo ⊕ M_laser the box draws free space there and shows no frontier. The scan's own
+    frontiers inside the box the robot stands in count while the scan knows less than the share asked."""
+    scan = np.full((40, 70), UNKNOWN, np.uint8)
+    scan[4:18, 4:62] = FREE  # what the scan saw: the room down to its dotted far wall at row 18
+    scan[3, 3:63] = scan[3:18, 3] = scan[3:18, 62] = OCCUPIED  # the other three walls, seen whole
+    scan[18, 4:62:3] = OCCUPIED  # dots every third cell, unknown between them below
+    here = [4, 4, 62, 22]  # the network's box, 4 rows past the wall
+    elsewhere = [4, 24, 62, 36]  # a box the robot does not stand in
+    seen = find_frontiers(scan, min_size=1)
+    below = [f for f in seen if f.goal[0] >= 17]
+    assert below  # the gaps between the dots border the unknown beyond the wall
+    pose = (10, 30)
+    got = unseen_where_standing(seen, [here, elsewhere], pose, scan, known_share=0.95)
+    assert got and all(f.goal[0] >= 17 for f in got)  # known: 14 of its 18 rows, a third of one
+    assert unseen_where_standing(seen, [here], pose, scan, known_share=0.75) == []  # ... which passes 0.75
+    assert unseen_where_standing(seen, [elsewhere], pose, scan, known_share=0.95) == []
+    assert unseen_where_standing(seen, [here], (30, 30), scan, known_share=0.95) == []  # not standing in it

@@ -62,7 +62,12 @@ from boxmap.explore.strategies.frontier_memory import (
     hypothesis_frontiers,
     scan_range_frontiers,
 )
-from boxmap.explore.strategies.graph_frontiers import finishing_frontier, nearest_frontier, open_frontiers
+from boxmap.explore.strategies.graph_frontiers import (
+    finishing_frontier,
+    nearest_frontier,
+    open_frontiers,
+    unseen_where_standing,
+)
 from boxmap.explore.strategies.room_goals import Goal, first_room, goal_cell, room_reach_costs
 from boxmap.explore.strategies.room_visits import RoomsLeft, VisitLog, rooms_left
 from boxmap.explore.strategies.views import CHECK_VIEWS, MODES, DecisionViews, decision_views, update_views
@@ -134,6 +139,10 @@ class TopoStrategy:
     finish_known_share: float = 0.95
     """A room box not measured whole hides the frontiers inside it only once this share of it is known
     (exact rooms always): a box the network drew over unseen space does not end the exploration."""
+    known_on_scan: bool = True
+    """``paper``/``compact``: a room box the robot stands in hides the scan's frontiers inside it only once
+    the scan knows ``finish_known_share`` of it: the grid mode's rule on the one measurement the protocol
+    keeps (on M̂_topo ⊕ M_laser every box is known, because it is drawn)."""
     finish_edge_px: float = 0.0
     """Frontiers this far inside the edge of a room box not measured whole still count."""
     finish_fringe_px: float = 0.0
@@ -274,9 +283,16 @@ class TopoStrategy:
                               fringe_px=self.finish_fringe_px)
 
     def _open_in(self, views: DecisionViews, state: EpisodeState, unvisited=()) -> list:
-        """:meth:`open_frontiers` of this decision's frontier view, its frontiers searched once."""
-        return self.open_frontiers(views.frontiers, unvisited, state.visited, self._range_px(state),
-                                   views.found_frontiers(self.finish_min_frontier))
+        """:meth:`open_frontiers` of this decision's frontier view, its frontiers searched once; in
+        ``paper``/``compact`` mode with ``known_on_scan``, also the scan's frontiers inside a box the robot
+        stands in that the scan sees too little of (:func:`.graph_frontiers.unseen_where_standing`)."""
+        out = self.open_frontiers(views.frontiers, unvisited, state.visited, self._range_px(state),
+                                  views.found_frontiers(self.finish_min_frontier))
+        if self.mode == "grid" or not self.known_on_scan:
+            return out
+        seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
+        return out + unseen_where_standing(seen, [r.box for r in self.topo.rooms.values()], state.robot.cell,
+                                           state.last_local, self.finish_known_share)
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:

@@ -110,6 +110,22 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     return [f for f in out if not _on_fringe(f, lived, far, range_px, fringe_px)]
 
 
+def unseen_where_standing(frontiers, boxes, pose, scan: np.ndarray, known_share: float) -> list:
+    """Those of the scan's own ``frontiers`` whose goal lies in a room box (``boxes [K, 4]``, world pixels)
+    that the robot stands in (``pose``, a world cell) and that the scan ``scan`` knows less than
+    ``known_share`` of: on M̂_topo ⊕ M_laser such a box draws free space over what the scan taken inside it
+    did not see (a wall the network's box runs past, a doorway at a grazing angle), and no frontier shows."""
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if not len(b) or not frontiers:
+        return []
+    b = b[cells_in_boxes([pose], b)[:, 0]]
+    b = b[[float((scan[box_cells(x, scan.shape)] != UNKNOWN).mean()) < known_share for x in b]]
+    if not len(b):
+        return []
+    goals = cells_in_boxes([f.goal for f in frontiers], b).any(axis=0)
+    return [f for f, g in zip(frontiers, goals, strict=True) if g]
+
+
 def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px: float) -> tuple | None:
     """``(cell, path length)`` of the nearest reachable one of ``frontiers`` (``costs``: path lengths from
     the robot) not within ``revisit_px`` of a past measurement ``past [P, 2]``, or None."""
