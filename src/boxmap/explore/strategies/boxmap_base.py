@@ -207,6 +207,7 @@ class TopoStrategy:
         self._pred = None
         self._memory = FrontierMemory()
         self._unreachable: list[int] = []  # box ids of the rooms the last decision found out of reach
+        self._seen = None
 
     # --- episode hooks ---------------------------------------------------------------------------------
     @property
@@ -290,9 +291,16 @@ class TopoStrategy:
                                   views.found_frontiers(self.finish_min_frontier))
         if self.mode == "grid" or not self.known_on_scan:
             return out
-        seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
-        return out + unseen_where_standing(seen, [r.box for r in self.topo.rooms.values()], state.robot.cell,
-                                           state.last_local, self.finish_known_share)
+        boxes = [r.box for r in self.topo.rooms.values()]
+        here = unseen_where_standing(self._scan_frontiers(state), boxes, state.robot.cell, state.last_local,
+                                     self.finish_known_share)
+        return out + here
+
+    def _scan_frontiers(self, state: EpisodeState) -> list:
+        """The frontiers of this decision's scan (``finish_min_frontier`` cells or more), searched once."""
+        if self._seen is None:
+            self._seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
+        return self._seen
 
     # --- the step --------------------------------------------------------------------------------------
     def model_input(self, state: EpisodeState, prev_render: np.ndarray | None = None) -> np.ndarray:
@@ -306,6 +314,7 @@ class TopoStrategy:
         """Steps 1-5 of the module docstring, on the maps of :mod:`.views` for ``mode``."""
         pose = state.robot.cell
         self._unreachable = []
+        self._seen = None  # this decision's scan frontiers (:meth:`_scan_frontiers`)
         prev_render = self.topo.render() if self.input_mode == "graph" or self.mode != "grid" else None
         inputs = self.model_input(state, prev_render)
         refine = self.refine and not isinstance(self.predictor, str)  # ground truth is never refined
@@ -436,7 +445,7 @@ class TopoStrategy:
         of ``views.frontiers`` and those where the scan ran out of range (on that view the ring the
         rendering draws around a box can close them)."""
         rng, view = self._range_px(state), views.frontiers
-        seen = find_frontiers(state.last_local, min_size=self.finish_min_frontier)
+        seen = self._scan_frontiers(state)
         self._memory.remembered = scan_range_frontiers(state.last_local, state.robot.cell, rng,
                                                        self.finish_min_frontier, frontiers=seen)
         scan = {id(f) for f in self._memory.remembered}
