@@ -197,10 +197,9 @@ class TopoGraph:
         alias, kept = drop_duplicates(new.boxes, new.scores, new.ok, self.iou_match, self.nms_iomin)
         # 2. kept new boxes replace the stored ones they match
         old_ids, new_id = match_stored_rooms(self, new.boxes, kept, win)
-        groups_before = self.room_groups()
         touched = place_rooms(self, new, kept, new_id, win, scan)
         # 3. unmatched stored boxes: forget what the crop saw or what a new box overrides
-        forget_rooms(self, old_ids, touched, win, check_map, groups_before)
+        forget_rooms(self, old_ids, touched, win, check_map)
         part_ids, rooms = room_ids(self, new, alias, new_id)
         # 4. doors
         db, dr, ds = predicted_doors(self, pred, pose_rc, new)

@@ -203,8 +203,7 @@ def free_share(box, scan: np.ndarray | None) -> float:
 
 
 # --- step 3: unmatched stored boxes ----------------------------------------------------------------------
-def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.ndarray | None,
-                 groups_before=()) -> None:
+def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.ndarray | None) -> None:
     """Drop the unmatched stored boxes the crop saw or a new box overrides, and stored boxes the map now
     contradicts. With :attr:`~boxmap.mapping.topo.TopoGraph.keep_measured`, a box one scan showed free for
     that share keeps its part outside the new boxes instead (:func:`measured_rest`)."""
@@ -217,13 +216,17 @@ def forget_rooms(g, old_ids: list[int], touched: set[int], win, check_map: np.nd
     if len(new_boxes):  # a new box covers half of the smaller of it and the stored box's part in view
         smaller = np.minimum(seen[:, None], box_area_np(new_boxes)[None])
         drop |= ((intersection_np(boxes, new_boxes) >= 0.5 * smaller) & (smaller > 0)).any(axis=1)
-    group_of = {k: n for n, grp in enumerate(groups_before) for k in grp}
+    keeps = g.keep_measured is not None and any(
+        d and not g.rooms[k].exact and g.rooms[k].measured >= g.keep_measured
+        for k, d in zip(ids, drop, strict=True))
+    # the room of each box id, before any box goes (the same-room edges are still the previous update's)
+    group_of = {j: n for n, grp in enumerate(g.room_groups()) for j in grp} if keeps else {}
     for k, d in zip(ids, drop, strict=True):
         if not d or g.rooms[k].exact:  # measured whole: only the map can take it back (below)
             continue
         rest = None
-        if g.keep_measured is not None and g.rooms[k].measured >= g.keep_measured:
-            same = [n for n, j in enumerate(new_ids) if j in group_of and group_of[j] == group_of.get(k)]
+        if keeps and g.rooms[k].measured >= g.keep_measured:
+            same = [n for n, j in enumerate(new_ids) if group_of[j] == group_of[k]]
             rest = measured_rest(g.rooms[k].box, new_boxes, same, g.keep_measured_side_px)
         if rest is not None:
             m = measured_within(g.rooms[k].measured, g.rooms[k].box, float(box_area_np(rest)[0]),
@@ -246,8 +249,7 @@ def measured_rest(box, new_boxes: np.ndarray, same_room: list[int], min_side: fl
     rest = trim_out(box, new_boxes, min_side, min_keep=0.0)
     if rest is None:
         return None
-    rest = rest.copy()
-    for n in same_room:
+    for n in same_room:  # trim_out's box is a new array
         c = new_boxes[n]
         if min(rest[3], c[3]) - max(rest[1], c[1]) > 0:  # beside it along u
             if abs(rest[0] - c[2]) < 1e-6:

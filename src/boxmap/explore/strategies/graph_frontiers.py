@@ -14,6 +14,11 @@ from boxmap.pathing import find_frontiers, frontier_rewards
 from boxmap.world.grid import UNKNOWN
 
 
+def known_share_of(box, grid: np.ndarray) -> float:
+    """Share of the cells of ``box`` (world pixels) not UNKNOWN on ``grid``."""
+    return float((grid[box_cells(box, grid.shape)] != UNKNOWN).mean())
+
+
 def _out_of_range(f, far, range_px: float | None) -> bool:
     """The laser ran out of range at frontier ``f``: within 3 px of ``range_px`` from every pose of ``far``
     (a :class:`scipy.spatial.cKDTree` of the poses, or None when there are none)."""
@@ -85,7 +90,7 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
 
     def share(k: int) -> float:
         if k not in known:
-            known[k] = float((grid[box_cells(rooms[k].box, grid.shape)] != UNKNOWN).mean())
+            known[k] = known_share_of(rooms[k].box, grid)
         return known[k]
 
     def kept(fs, seen_now: bool) -> list:
@@ -119,7 +124,7 @@ def unseen_where_standing(frontiers, boxes, pose, scan: np.ndarray, known_share:
     if not len(b) or not frontiers:
         return []
     b = b[cells_in_boxes([pose], b)[:, 0]]
-    b = b[[float((scan[box_cells(x, scan.shape)] != UNKNOWN).mean()) < known_share for x in b]]
+    b = b[[known_share_of(x, scan) < known_share for x in b]]
     if not len(b):
         return []
     goals = cells_in_boxes([f.goal for f in frontiers], b).any(axis=0)
