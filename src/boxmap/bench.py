@@ -19,7 +19,7 @@ from boxmap import cli
 from boxmap.benches.data import bench_data
 from boxmap.benches.decide import bench_decide
 from boxmap.benches.explore import bench_explore
-from boxmap.benches.model import bench_model
+from boxmap.benches.model import PRECISIONS, bench_model
 from boxmap.benches.pathing import bench_plan
 from boxmap.benches.resume import bench_resume
 from boxmap.benches.sim import bench_sim
@@ -50,6 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
     m = add("model", "parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)")
     m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model)")
     m.add_argument("--batch", type=int, default=32, help="training batch size")
+    m.add_argument("--precisions", nargs="+", default=["32-true", "bf16-mixed"], choices=PRECISIONS,
+                   help="training-step precisions (trainer.precision) timed side by side")
     d = add("data", "samples/s of one streaming worker, of shard reading, and consumed by training")
     d.add_argument("--seconds", type=float, default=3.0, help="streaming time (shard reading: half)")
     d.add_argument("--batch", type=int, default=16, help="training batch size")
@@ -155,7 +157,7 @@ BENCHES = {
     "pathing": lambda a: bench_plan(size=a.size, seed=a.seed),
     "plan": lambda a: bench_plan(size=a.size, seed=a.seed),
     "data": lambda a: bench_data(seconds=a.seconds, batch=a.batch, threads=a.threads, model=a.model),
-    "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch),
+    "model": lambda a: bench_model(tuple(a.models), train_batch=a.batch, precisions=tuple(a.precisions)),
     "decide": run_decide,
     "resume": lambda a: bench_resume(a.steps, a.kills, a.every, a.workers, a.signals, a.seed, a.out),
     "explore": run_explore,

@@ -53,8 +53,31 @@ def _median_ms(f, x, repeats: int) -> float:
     return 1000 * statistics.median(times)
 
 
+PRECISIONS = ("32-true", "bf16-mixed")
+
+
+def _train_step_s(net, crit, batch: int, precision: str, repeats: int) -> float:
+    """Median seconds of one AdamW training step (forward, matched loss, backward, update) at
+    ``precision``: ``32-true``, or ``bf16-mixed`` (CPU autocast to bfloat16, as Lightning's)."""
+    net.train()
+    opt = torch.optim.AdamW(net.parameters(), lr=1e-4)
+    xb, tb = _synthetic_batch(batch)
+    times = []
+    for k in range(repeats + 1):
+        t = time.perf_counter()
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16-mixed"):
+            loss = crit(net(xb), tb)["loss/total"]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        if k:  # the first step warms up
+            times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
 def bench_model(
-    names=("small", "paper"), train_batch: int = 32, repeats: int = 20, train_repeats: int = 5
+    names=("small", "paper"), train_batch: int = 32, repeats: int = 20, train_repeats: int = 5,
+    precisions=PRECISIONS,
 ) -> dict:
 
     out: dict = {}
@@ -69,21 +92,14 @@ def bench_model(
         res["latency_ms_b1_1thread"] = _median_ms(net, x1, repeats)
         res["latency_ms_b1_1thread_traced"] = _median_ms(frozen_trace(net, x1), x1, repeats)  # as loaded
         res["traced_over_eager"] = res["latency_ms_b1_1thread_traced"] / res["latency_ms_b1_1thread"]
-        # training step: batch train_batch, two threads, matched loss
+        # training step: batch train_batch, two threads, matched loss, each precision
         torch.set_num_threads(2)
-        net.train()
-        opt = torch.optim.AdamW(net.parameters(), lr=1e-4)
-        xb, tb = _synthetic_batch(train_batch)
-        times = []
-        for k in range(train_repeats + 1):
-            t = time.perf_counter()
-            loss = crit(net(xb), tb)["loss/total"]
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            if k:  # the first step warms up
-                times.append(time.perf_counter() - t)
-        res[f"train_step_s_b{train_batch}_2threads"] = statistics.median(times)
+        for precision in precisions:
+            res[f"train_step_s_b{train_batch}_2threads_{precision}"] = _train_step_s(
+                net, crit, train_batch, precision, train_repeats)
+        if set(PRECISIONS) <= set(precisions):
+            res["bf16_over_fp32"] = (res[f"train_step_s_b{train_batch}_2threads_bf16-mixed"]
+                                     / res[f"train_step_s_b{train_batch}_2threads_32-true"])
         out[name] = res
     torch.set_num_threads(threads0)
     return {"models": out, "torch": torch.__version__}

@@ -138,7 +138,19 @@ class BoxMapNet(nn.Module):
             out["aux_outputs"] = [
                 dict(zip(("pred_logits", "pred_boxes"), self.room_head(e), strict=True)) for e in earlier
             ]
-        return out
+        return _float32(out)
+
+
+def _float32(out):
+    """The outputs in float32 (under bf16 autocast the heads give bfloat16; losses, matching and
+    post-processing read float32); a float32 tensor is returned as it is."""
+    if isinstance(out, Tensor):
+        return out.float() if out.is_floating_point() else out
+    if isinstance(out, dict):
+        return {k: _float32(v) for k, v in out.items()}
+    if isinstance(out, list):
+        return [_float32(v) for v in out]
+    return out
 
 
 def count_parameters(model: nn.Module, trainable_only: bool = True) -> int:
