@@ -26,7 +26,7 @@ def test_overfit_one_batch_matched(one_thread, synthetic_batch, loss_weights, ov
     crit = BoxMapCriterion(mode="matched", weights=loss_weights, log_all=False)
     with torch.no_grad():
         first = crit(net(x), targets)["loss/total"].item()
-    out = overfit(net, x, targets, crit, steps=300)
+    out = overfit(net, x, targets, crit, steps=450)  # the door terms converge late
     with torch.no_grad():
         last = crit(out, targets)["loss/total"].item()
     assert last < 0.1 * first, (first, last)
