@@ -55,14 +55,15 @@ def test_help_explains_the_command(capsys):
 
 
 def test_the_legend_names_runs_that_logged_different_tags(tmp_path, monkeypatch):
+    from boxmap.explore import plots
     from boxmap.training import curves
 
-    seen, real = {}, curves.save_figure
+    seen, real = {}, plots.save_figure
 
     def keep(fig, plt, out, rect):
         seen["labels"] = [t.get_text() for t in fig.legends[0].get_texts()]
         return real(fig, plt, out, rect)
 
-    monkeypatch.setattr(curves, "save_figure", keep)
+    monkeypatch.setattr(plots, "save_figure", keep)  # what save_with_legend saves with
     curves.curves_figure({"a": {"x": [(0, 1.0)]}, "b": {"y": [(0, 2.0)]}}, ["x", "y"], tmp_path / "l.png")
     assert seen["labels"] == ["a", "b"]

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from boxmap import cli
 from boxmap.errors import BoxMapError
-from boxmap.explore.plots import pyplot, save_figure
+from boxmap.explore.plots import pyplot, save_with_legend
 
 PANELS = (
     ("steps", "R1 steps per episode (lower is better)"),
@@ -90,12 +90,7 @@ def by_step_figure(steps: dict[int, dict], references: dict[str, dict], out, tit
         ax.set_xlabel("training step")
         ax.grid(alpha=0.3)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=9)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    bottom = 0.1 + 0.06 * ((len(labels) + 3) // 4) if handles else 0.0
-    return save_figure(fig, plt, out, rect=(0.0, bottom, 1.0, 1.0))
+    return save_with_legend(fig, plt, out, handles, labels, title, base=0.1, per_row=0.06)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -80,6 +80,18 @@ def save_figure(fig, plt, out: str | Path, rect=(0.0, 0.0, 1.0, 1.0)) -> Path:
     return out
 
 
+def save_with_legend(fig, plt, out, handles, labels, title: str = "", base: float = 0.06,
+                     per_row: float = 0.04) -> Path:
+    """:func:`save_figure` with one figure legend below the panels (four entries a row; ``base`` plus
+    ``per_row`` per row of figure height kept for it) and ``title`` above them."""
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    bottom = base + per_row * ((len(labels) + 3) // 4) if handles else 0.0
+    return save_figure(fig, plt, out, rect=(0.0, bottom, 1.0, 1.0))
+
+
 def pyplot():
     """matplotlib's pyplot on the Agg backend (files only, no screen)."""
     import matplotlib  # deferred: matplotlib is only needed to draw, and must get the Agg backend first

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from boxmap import cli
 from boxmap.errors import BoxMapError
-from boxmap.explore.plots import pyplot, save_figure
+from boxmap.explore.plots import pyplot, save_with_legend
 
 DEFAULT_TAGS = (
     "val/room_f1",
@@ -93,13 +93,7 @@ def curves_figure(runs: dict[str, dict[str, list[tuple[int, float]]]], tags: Seq
     for ax in axes.flat:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             legend.setdefault(label, handle)
-    labels, handles = list(legend), list(legend.values())
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=9)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    bottom = 0.06 + 0.04 * ((len(labels) + 3) // 4) if handles else 0.0
-    return save_figure(fig, plt, out, rect=(0.0, bottom, 1.0, 1.0))
+    return save_with_legend(fig, plt, out, list(legend.values()), list(legend), title)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
