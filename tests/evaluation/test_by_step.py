@@ -51,6 +51,8 @@ def test_a_missing_checkpoint_names_the_file_and_what_there_is(run, tmp_path):
     with pytest.raises(BoxMapError, match=r"step000007\.ckpt: no such checkpoint .*step000001\.ckpt"):
         main([str(run), "--steps", "1", "7", "--out", str(tmp_path / "x")])
     assert not (tmp_path / "x").exists()  # checked before anything runs
+    with pytest.raises(BoxMapError, match="--steps 'latest': expected a training step"):
+        main([str(run), "--steps", "latest", "--out", str(tmp_path / "x")])
 
 
 def test_a_bad_reference_is_a_clear_error(run, tmp_path):

@@ -35,6 +35,8 @@ PANELS = (
 
 def checkpoint_of(run: Path, step: str) -> Path:
     """``run/checkpoints/stepNNNNNN.ckpt`` of ``step`` (an integer, or ``last``); missing -> BoxMapError."""
+    if step != "last" and not step.isdigit():
+        raise BoxMapError(f"--steps {step!r}: expected a training step (an integer) or last")
     name = "last.ckpt" if step == "last" else f"step{int(step):06d}.ckpt"
     path = run / "checkpoints" / name
     if not path.is_file():
@@ -81,11 +83,11 @@ def by_step_figure(steps: dict[int, dict], references: dict[str, dict], out, tit
             if pts:
                 ax.plot(*zip(*pts, strict=True), "-o", ms=3, color=colours[k % len(colours)],
                         label=f"{s}, {label}")
-        for j, (label, ref) in enumerate(references.items()):
+        for j, (ref_label, ref) in enumerate(references.items()):
             for s in strategies:
                 if ref.get(s, {}).get(key) is not None:
                     ax.axhline(ref[s][key], ls=("--", ":", "-.")[j % 3], lw=1.1,
-                               color=colours[(len(strategies) + j) % len(colours)], label=f"{s}, {label}")
+                               color=colours[(len(strategies) + j) % len(colours)], label=f"{s}, {ref_label}")
         ax.set_title(panel, fontsize=10)
         ax.set_xlabel("training step")
         ax.grid(alpha=0.3)
