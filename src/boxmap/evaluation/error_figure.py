@@ -58,20 +58,20 @@ def worst_figure(rows, out: str | Path, title: str = WORST_TITLE) -> Path:
         ax = axes[i, 0]
         _rooms_by_class(ax, world, ep["rooms"])
         _path(ax, net_res, world, "black", "network run's path")
-        ax.set_title(f"{ep['plan']} start {ep['start_index']}: ground-truth rooms by class", fontsize=9)
+        ax.set_title(f"{ep['plan']} start {ep['start_index']}:\nground-truth rooms by class", fontsize=9)
         ax = axes[i, 1]
         ax.imshow(map_image(net_res.final_grid), extent=_extent(world), interpolation="nearest")
         _boxes(ax, plt, net_graph, world, "tab:orange")
         _path(ax, net_res, world, "tab:green", "path")
-        ax.set_title(f"network: {ep['steps']['network']} steps, room recall "
-                     f"{ep['room_recall']['network']:.2f}, SSIM {ep['ssim']['network']:.2f}\n"
+        ax.set_title(f"network: {ep['steps']['network']} steps,\n"
+                     f"room recall {ep['room_recall']['network']:.2f}, SSIM {ep['ssim']['network']:.2f} "
                      "(measured map, final rooms)", fontsize=9)
         ax = axes[i, 2]
         ax.imshow(map_image(gt_res.final_grid), extent=_extent(world), interpolation="nearest")
         _path(ax, gt_res, world, "tab:blue", "path")
-        ax.set_title(f"ground-truth boxes: {ep['steps']['ground truth']} steps, room recall "
-                     f"{ep['room_recall']['ground truth']:.2f}, SSIM {ep['ssim']['ground truth']:.2f}",
-                     fontsize=9)
+        ax.set_title(f"ground-truth boxes: {ep['steps']['ground truth']} steps,\n"
+                     f"room recall {ep['room_recall']['ground truth']:.2f}, "
+                     f"SSIM {ep['ssim']['ground truth']:.2f} (measured map)", fontsize=9)
         for a in axes[i]:
             a.set_xlabel("x (m)", fontsize=8)
             a.set_ylabel("y (m)", fontsize=8)
