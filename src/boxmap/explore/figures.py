@@ -16,7 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from boxmap.explore.plots import map_image, progression_figure, pyplot, save_figure, spread_indices
+from boxmap.explore.plots import (
+    map_image,
+    progression_figure,
+    pyplot,
+    save_figure,
+    save_with_legend,
+    spread_indices,
+)
 
 ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
                "tab:olive", "tab:cyan", "gold"]
@@ -122,8 +129,34 @@ def _label(fig, axes, kind: str, result) -> None:
     for a in axes.flat:
         a.set_xticks([])
         a.set_yticks([])
-    fig.suptitle(f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
-                 f"stop: {result.stop_reason}", fontsize=9)
+
+
+def _legend(kind: str, final: bool) -> tuple[list, list[str]]:
+    """What the marks of the rows mean (maps: white free, black wall, grey unknown; 128 px crops at
+    0.14 m/px in rows 1-3)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    def line(**kw):
+        return Line2D([], [], **kw)
+
+    handles = [Patch(fc="none", ec="tab:blue", lw=1.4), Patch(fc="none", ec="black", lw=1.6)]
+    labels = ["predicted room (one colour each)", "door"]
+    if kind == "topo":
+        handles += [Patch(fc="tab:blue", alpha=0.25), line(color="0.4", lw=0.8),
+                    line(marker="D", color="red", ls="none", ms=5)]
+        labels += ["visited room (shaded)", "navigation graph edge", "door the robot enters by"]
+    else:
+        handles += [Patch(fc=(0.2, 0.6, 1.0, 0.45)), line(marker="o", color="tab:orange", ls="none", ms=4)]
+        labels += ["completion's free cells", "frontier cell"]
+    handles += [line(color="tab:blue", lw=1.0), line(marker="*", color="red", ls="none", ms=9),
+                line(marker="o", color="purple", ls="none", ms=5),
+                line(marker=".", color="tab:green", ls="none", ms=6)]
+    labels += ["A* path", "goal", "robot", "measurement poses so far"]
+    if final:
+        handles += [Patch(fc="none", ec="red", lw=0.9), Patch(fc="none", ec="tab:orange", lw=0.9)]
+        labels += ["final room measured whole", "final room, predicted"]
+    return handles, labels
 
 
 def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_graph=None) -> Path:
@@ -146,7 +179,10 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     if final_graph is not None:
         _draw_final(axes, final_graph, world, trail)
     _label(fig, axes, kind, result)
-    return save_figure(fig, plt, out)
+    handles, labels = _legend(kind, final_graph is not None)
+    title = (f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
+             f"stop: {result.stop_reason} (maps: white free, black wall, grey unknown)")
+    return save_with_legend(fig, plt, out, handles, labels, title=title, base=0.02, per_row=0.025)
 
 
 def violin_figure(values: dict[str, dict[str, list[float]]], out: str | Path,
