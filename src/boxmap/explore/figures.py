@@ -17,12 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from boxmap.explore.plots import (
+    MAP_LEGEND,
     map_image,
     progression_figure,
     pyplot,
     save_figure,
     save_with_legend,
     spread_indices,
+    track_legend,
 )
 
 ROOM_COLORS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
@@ -132,9 +134,8 @@ def _label(fig, axes, kind: str, result) -> None:
 
 
 def _legend(kind: str, final: bool) -> tuple[list, list[str]]:
-    """What the marks of the rows mean (maps: white free, black wall, grey unknown; 128 px crops at
-    0.14 m/px in rows 1-3)."""
-    from matplotlib.lines import Line2D
+    """What the marks of the rows mean (rows 1-3: the network's 128 px input crops, 0.14 m/px)."""
+    from matplotlib.lines import Line2D  # deferred: see boxmap.explore.plots.pyplot
     from matplotlib.patches import Patch
 
     def line(**kw):
@@ -147,12 +148,11 @@ def _legend(kind: str, final: bool) -> tuple[list, list[str]]:
                     line(marker="D", color="red", ls="none", ms=5)]
         labels += ["visited room (shaded)", "navigation graph edge", "door the robot enters by"]
     else:
-        handles += [Patch(fc=(0.2, 0.6, 1.0, 0.45)), line(marker="o", color="tab:orange", ls="none", ms=4)]
-        labels += ["completion's free cells", "frontier cell"]
-    handles += [line(color="tab:blue", lw=1.0), line(marker="*", color="red", ls="none", ms=9),
-                line(marker="o", color="purple", ls="none", ms=5),
-                line(marker=".", color="tab:green", ls="none", ms=6)]
-    labels += ["A* path", "goal", "robot", "measurement poses so far"]
+        handles.append(Patch(fc=(0.2, 0.6, 1.0, 0.45)))
+        labels.append("completion's free cells")
+    track_h, track_l = track_legend(frontiers=kind != "topo")
+    handles += track_h
+    labels += track_l
     if final:
         handles += [Patch(fc="none", ec="red", lw=0.9), Patch(fc="none", ec="tab:orange", lw=0.9)]
         labels += ["final room measured whole", "final room, predicted"]
@@ -181,7 +181,7 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     _label(fig, axes, kind, result)
     handles, labels = _legend(kind, final_graph is not None)
     title = (f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
-             f"stop: {result.stop_reason} (maps: white free, black wall, grey unknown)")
+             f"stop: {result.stop_reason} ({MAP_LEGEND})")
     return save_with_legend(fig, plt, out, handles, labels, title=title, base=0.02, per_row=0.025)
 
 

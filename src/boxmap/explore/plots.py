@@ -19,6 +19,25 @@ def map_image(grid: np.ndarray) -> np.ndarray:
     return img
 
 
+def track_legend(frontiers: bool = False) -> tuple[list, list[str]]:
+    """Legend entries of the marks every progression figure draws over its maps: the frontier cells when
+    ``frontiers``, the A* path, the goal, the robot and the measurement poses so far."""
+    from matplotlib.lines import Line2D  # deferred: see pyplot
+
+    def mark(marker, colour, ms):
+        return Line2D([], [], marker=marker, color=colour, ls="none", ms=ms)
+
+    handles = [mark("o", "tab:orange", 4)] if frontiers else []
+    labels = ["frontier cell"] if frontiers else []
+    handles += [Line2D([], [], color="tab:blue", lw=1.2), mark("*", "red", 9), mark("o", "purple", 5),
+                mark(".", "tab:green", 6)]
+    labels += ["A* path", "goal", "robot", "measurement poses so far"]
+    return handles, labels
+
+
+MAP_LEGEND = "maps: white free, black wall, grey unknown"
+
+
 def spread_indices(n: int, k: int) -> list[int]:
     """Up to ``k`` indices of ``range(n)`` spread evenly, first and last included."""
     if n <= k:
@@ -61,12 +80,10 @@ def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> 
         a.set_yticks([])
     for a in list(axes.flat)[n:]:
         a.axis("off")
-    fig.suptitle(
-        f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
-        f"coverage {result.coverage:.1%}, stop: {result.stop_reason}",
-        fontsize=9,
-    )
-    return save_figure(fig, plt, out)
+    handles, labels = track_legend(frontiers=True)
+    title = (f"{result.strategy} on {result.plan}: {result.steps} steps, {result.updates} updates, "
+             f"coverage {result.coverage:.1%}, stop: {result.stop_reason} ({MAP_LEGEND})")
+    return save_with_legend(fig, plt, out, handles, labels, title=title, base=0.02, per_row=0.03)
 
 
 def save_figure(fig, plt, out: str | Path, rect=(0.0, 0.0, 1.0, 1.0)) -> Path:
