@@ -74,6 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     _held_out_args(s, plans=False, crops=4, crops_help="crops (rows of the figure)")
     s.add_argument("--inputs", default="pretrain", choices=INPUTS, help="channel 0 of the crops (see score)")
     s.add_argument("--out", required=True, help="output PNG")
+    s.add_argument("--name", help="what the title calls the model (default: the weights file's name)")
     return p
 
 
@@ -106,7 +107,8 @@ def _show(args) -> None:
     where = f"{Path(args.plans_dir).name} {args.split} part" if args.plans_dir else args.split
     if not args.plans_dir and args.generator != "home":
         where = f"{args.generator} {where}"
-    title = (f"{weights_path_of(args.path).name} on {where} crops (frontier-episode measurements; "
+    name = args.name or weights_path_of(args.path).name
+    title = (f"{name} on {where} crops (frontier-episode measurements; "
              f"{args.inputs} inputs)")
     print(f"wrote {prediction_figure(rows, gamma, args.out, title, args.inputs)}")
 

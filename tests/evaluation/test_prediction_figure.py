@@ -27,3 +27,16 @@ def test_show_writes_a_png_with_one_row_per_crop(tmp_path):
     assert one is not None and two is not None
     assert two.shape[0] > 1.5 * one.shape[0] * 0.8  # a second row of panels
     assert len(COLUMNS) == 5
+
+
+def test_show_titles_the_model_by_name_or_by_its_file(tmp_path, monkeypatch):
+    import boxmap.predict as predict
+
+    titles = []
+    monkeypatch.setattr(predict, "prediction_figure",
+                        lambda rows, gamma, out, title, inputs: titles.append(title))
+    out = str(tmp_path / "p.png")
+    assert main(["show", "--crops", "1", "--out", out, "--name", "model=small, shipped"]) == 0
+    assert main(["show", "--crops", "1", "--out", out]) == 0
+    assert titles[0].startswith("model=small, shipped on val crops")
+    assert titles[1].startswith("boxmap_small.pt on val crops")
