@@ -38,6 +38,7 @@ TITLES = {
     "train/gates_undecided": "share of gates with 0.1 < q < 0.9 (training)",
     "val/gate_mean": "mean room gate q (validation)",
     "val/gates_open": "room gates q >= 0.5 per crop (validation)",
+    "val/gates_undecided": "share of gates with 0.1 < q < 0.9 (validation)",
     "train/loss": "training loss (weighted total)",
 }
 """Panel titles of the tags training logs (``boxmap.training.module``); any other tag is its own title."""
