@@ -18,6 +18,7 @@ import numpy as np
 
 from boxmap.explore.plots import (
     MAP_LEGEND,
+    TRACK,
     map_image,
     progression_figure,
     pyplot,
@@ -86,7 +87,7 @@ def _draw_completion(ax, snap) -> None:
     ax.imshow(over, interpolation="nearest")
     if snap.candidates:
         c = np.array(snap.candidates)
-        ax.scatter(c[:, 1], c[:, 0], s=10, c="tab:orange", lw=0)
+        ax.scatter(c[:, 1], c[:, 0], s=10, c=TRACK["frontier"]["color"], lw=0)
 
 
 def _draw_column(axes, col: int, snap, kind: str, world, trail: np.ndarray, k: int) -> None:
@@ -98,14 +99,14 @@ def _draw_column(axes, col: int, snap, kind: str, world, trail: np.ndarray, k: i
     else:
         _draw_completion(ax, snap)
     if snap.path is not None:
-        ax.plot(snap.path[:, 1], snap.path[:, 0], "-", color="tab:blue", lw=1.0)
+        ax.plot(snap.path[:, 1], snap.path[:, 0], **TRACK["path"], lw=1.0)
     if snap.goal is not None:
-        ax.plot(snap.goal[1], snap.goal[0], "*", color="red", ms=9)
-    ax.plot(snap.pose[1], snap.pose[0], "o", color="purple", ms=5)
+        ax.plot(snap.goal[1], snap.goal[0], **TRACK["goal"], ms=9)
+    ax.plot(snap.pose[1], snap.pose[0], **TRACK["robot"], ms=5)
     ax = axes[4, col]
     ax.imshow(map_image(world.occupancy), interpolation="nearest")
-    ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=6)
-    ax.plot(snap.pose[1], snap.pose[0], "o", color="purple", ms=5)
+    ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], **TRACK["poses"], ms=6)
+    ax.plot(snap.pose[1], snap.pose[0], **TRACK["robot"], ms=5)
     axes[0, col].set_title(f"update {snap.update}", fontsize=8)
 
 
@@ -120,7 +121,7 @@ def _draw_final(axes, final_graph, world, trail: np.ndarray) -> None:
     ax.set_title("final map", fontsize=8)
     ax = axes[4, -1]
     ax.imshow(map_image(world.occupancy), interpolation="nearest")
-    ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
+    ax.plot(trail[:, 1], trail[:, 0], **TRACK["poses"], ms=6)
 
 
 def _label(fig, axes, kind: str, result) -> None:

@@ -19,20 +19,27 @@ def map_image(grid: np.ndarray) -> np.ndarray:
     return img
 
 
+TRACK = {"frontier": {"marker": "o", "ls": "none", "color": "tab:orange"},
+         "path": {"ls": "-", "color": "tab:blue"},
+         "goal": {"marker": "*", "ls": "none", "color": "red"},
+         "robot": {"marker": "o", "ls": "none", "color": "purple"},
+         "poses": {"marker": ".", "ls": "none", "color": "tab:green"}}
+"""Line styles of the marks every progression figure draws over its maps; :func:`track_legend` names them,
+so the drawing and the legend read the same table."""
+
+TRACK_LABELS = {"frontier": "frontier cell", "path": "A* path", "goal": "goal", "robot": "robot",
+                "poses": "measurement poses so far"}
+
+
 def track_legend(frontiers: bool = False) -> tuple[list, list[str]]:
-    """Legend entries of the marks every progression figure draws over its maps: the frontier cells when
-    ``frontiers``, the A* path, the goal, the robot and the measurement poses so far."""
+    """Legend entries of the :data:`TRACK` marks: the frontier cells when ``frontiers``, the A* path, the
+    goal, the robot and the measurement poses so far."""
     from matplotlib.lines import Line2D  # deferred: see pyplot
 
-    def mark(marker, colour, ms):
-        return Line2D([], [], marker=marker, color=colour, ls="none", ms=ms)
-
-    handles = [mark("o", "tab:orange", 4)] if frontiers else []
-    labels = ["frontier cell"] if frontiers else []
-    handles += [Line2D([], [], color="tab:blue", lw=1.2), mark("*", "red", 9), mark("o", "purple", 5),
-                mark(".", "tab:green", 6)]
-    labels += ["A* path", "goal", "robot", "measurement poses so far"]
-    return handles, labels
+    size = {"frontier": {"ms": 4}, "path": {"lw": 1.2}, "goal": {"ms": 9}, "robot": {"ms": 5},
+            "poses": {"ms": 6}}
+    keys = [k for k in TRACK_LABELS if frontiers or k != "frontier"]
+    return [Line2D([], [], **TRACK[k], **size[k]) for k in keys], [TRACK_LABELS[k] for k in keys]
 
 
 MAP_LEGEND = "maps: white free, black wall, grey unknown"
@@ -60,20 +67,22 @@ def progression_figure(result, world, out: str | Path, max_panels: int = 11) -> 
         ax.imshow(map_image(s.grid), interpolation="nearest")
         if s.candidates:
             c = np.array(s.candidates)
-            ax.scatter(c[:, 1], c[:, 0], s=14, c="tab:orange", marker="o", lw=0, label="frontiers")
+            frontier = TRACK["frontier"]
+            ax.scatter(c[:, 1], c[:, 0], s=14, c=frontier["color"], marker=frontier["marker"], lw=0,
+                       label="frontiers")
         if s.path is not None:
-            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.2)
+            ax.plot(s.path[:, 1], s.path[:, 0], **TRACK["path"], lw=1.2)
         if s.goal is not None:
-            ax.plot(s.goal[1], s.goal[0], "*", color="red", ms=10)
-        ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], ".", color="tab:green", ms=4)
-        ax.plot(s.pose[1], s.pose[0], "o", color="purple", ms=6)
+            ax.plot(s.goal[1], s.goal[0], **TRACK["goal"], ms=10)
+        ax.plot(trail[: k + 1, 1], trail[: k + 1, 0], **TRACK["poses"], ms=4)
+        ax.plot(s.pose[1], s.pose[0], **TRACK["robot"], ms=6)
         ax.set_title(f"update {s.update}", fontsize=8)
     ax = axes.flat[len(idx)]
     ax.imshow(map_image(world.occupancy), interpolation="nearest")
     for s in snaps:
         if s.path is not None:
-            ax.plot(s.path[:, 1], s.path[:, 0], "-", color="tab:blue", lw=1.0)
-    ax.plot(trail[:, 1], trail[:, 0], ".", color="tab:green", ms=6)
+            ax.plot(s.path[:, 1], s.path[:, 0], **TRACK["path"], lw=1.0)
+    ax.plot(trail[:, 1], trail[:, 0], **TRACK["poses"], ms=6)
     ax.set_title("ground truth, path and measurement poses", fontsize=8)
     for a in axes.flat:
         a.set_xticks([])
