@@ -5,6 +5,7 @@ gamma_px: 4.0
 image_every_n_steps: 200
 pretrained: null     # weights to start from: a file, a checkpoint or "shipped"
 new_head_lr_factor: 3.0   # lr multiple of a head the pretrained weights lack (the door map)
+train_only: []           # parameter-name prefixes to train, the rest frozen (e.g. [door_map_head.])
 net:
   _target_: boxmap.model.BoxMapNet
   in_channels: 2

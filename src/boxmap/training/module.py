@@ -64,6 +64,10 @@ class BoxMapLitModule(pl.LightningModule):
         (:data:`~boxmap.model.weights.NEW_HEADS`) starts from its initialisation.
     new_head_lr_factor: the learning rate of such a new head, as a multiple of the optimiser's (a head
         trained from scratch beside a pretrained net).
+    train_only: parameter-name prefixes (e.g. ``["door_map_head."]``) to train; every other parameter is
+        frozen and the modules holding only frozen parameters stay in eval mode (batch-norm statistics and
+        dropout as loaded), so a head is added to a trained net without changing what the rest predicts.
+        Empty: everything trains.
     """
     def __init__(
         self,
@@ -77,6 +81,7 @@ class BoxMapLitModule(pl.LightningModule):
         net_config: dict | None = None,
         pretrained: str | None = None,
         new_head_lr_factor: float = 1.0,
+        train_only: list[str] | tuple[str, ...] | None = None,
     ):
         super().__init__()
         if net_config is not None and not isinstance(net_config, dict):  # a DictConfig from Hydra
@@ -100,6 +105,28 @@ class BoxMapLitModule(pl.LightningModule):
                 raise BoxMapError(
                     f"{pretrained}: pretrained weights do not fit model={name} ({str(e).splitlines()[0]})"
                 ) from None
+        self._frozen_modules: list[nn.Module] = []
+        if train_only:
+            self._freeze_all_but(tuple(str(t) for t in train_only))
+
+    def _freeze_all_but(self, prefixes: tuple[str, ...]) -> None:
+        named = dict(self.net.named_parameters())
+        trained = [n for n in named if n.startswith(prefixes)]
+        if not trained:
+            raise BoxMapError(f"model.train_only={list(prefixes)}: no parameter of the net starts so "
+                              f"(its heads: {sorted({n.split('.')[0] for n in named})})")
+        for n, p in named.items():
+            p.requires_grad_(n.startswith(prefixes))
+        self._frozen_modules = [  # outside the trained heads, and holding nothing they train
+            m for mn, m in self.net.named_modules()
+            if mn and not (mn + ".").startswith(prefixes) and not any(p.requires_grad for p in m.parameters())
+        ]
+
+    def train(self, mode: bool = True):
+        super().train(mode)
+        for m in self._frozen_modules:  # frozen parts keep their loaded batch-norm statistics
+            m.eval()
+        return self
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.net(x)
@@ -245,15 +272,16 @@ class BoxMapLitModule(pl.LightningModule):
 
     # --- optimisation --------------------------------------------------------------------------------
     def configure_optimizers(self):
-        params = self.parameters()
+        params = [p for p in self.parameters() if p.requires_grad]
         if self._new_params and self.new_head_lr_factor != 1.0:
             base = self.optimizer_factory.keywords["lr"]
-            named = list(self.net.named_parameters())
+            named = [(n, p) for n, p in self.net.named_parameters() if p.requires_grad]
             params = [
                 {"params": [p for n, p in named if n not in self._new_params]},
                 {"params": [p for n, p in named if n in self._new_params],
                  "lr": base * self.new_head_lr_factor},
             ]
+            params = [g for g in params if g["params"]]
         opt = self.optimizer_factory(params=params)
         if self.scheduler_factory is None:
             return opt
