@@ -14,6 +14,7 @@ from boxmap.world.formats import is_map_file, map_world, read_any_map, read_plan
 from boxmap.world.formats.map_world import plan_map, world_graph
 from boxmap.world.formats.occupancy import YAML_SUFFIXES
 from boxmap.world.generate import generate
+from boxmap.world.plans import GENERATORS
 from boxmap.world.render import render_plan
 from boxmap.world.render_map import render_map
 
@@ -31,7 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument("--seed", type=int, default=0, help="RNG seed: the same seed gives the same plan")
     g.add_argument("--rooms", type=int, default=5, help="number of rooms (3-10)")
-    g.add_argument("--max-extent", type=float, default=16.8, help="largest footprint side in metres")
+    g.add_argument("--generator", choices=sorted(GENERATORS), default="home",
+                   help="home: RPLAN-like; apartment: small rooms (closets, toilets) as in real apartments; "
+                        "office: corridors lined with offices")
+    g.add_argument("--max-extent", type=float, default=16.8,
+                   help="largest footprint side in metres (--generator home)")
     g.add_argument("--format", choices=["native", "houseexpo"], default="native", help="output format")
     g.add_argument("--out", required=True, help="output JSON path")
     g.add_argument("--png", help="also render the plan to this PNG")
@@ -88,7 +93,10 @@ def _convert_parser(sub, formatter_class) -> None:
 
 
 def _cmd_generate(args: argparse.Namespace) -> None:
-    plan = generate(args.seed, args.rooms, max_extent=args.max_extent)
+    if args.generator == "home":
+        plan = generate(args.seed, args.rooms, max_extent=args.max_extent)
+    else:
+        plan = GENERATORS[args.generator](args.seed, args.rooms)
     write_plan(plan, args.out, format=args.format)
     if args.png:
         render_plan(plan, args.png)

@@ -1,7 +1,7 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
 Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split
-is ``GENERATORS[generator](start + k, n_rooms)``: homes (the default) or offices. Folders (and their
+is ``GENERATORS[generator](start + k, n_rooms)``: homes (the default), offices or apartments. Folders (and their
 subfolders) hold plan files of any supported format and occupancy maps (:mod:`boxmap.world.worlds` reads
 both), taken in sorted order; a folder's files split into train / val / test by a stable hash of each
 file's path relative to the folder (``FOLDER_SPLITS``), so a file keeps its split when files are added or
@@ -14,6 +14,7 @@ import zlib
 from pathlib import Path
 
 from boxmap.errors import BoxMapError
+from boxmap.world.apartment import random_apartment
 from boxmap.world.generate import generate
 from boxmap.world.office import random_office
 from boxmap.world.worlds import file_world_name, read_world, read_world_files, world_files
@@ -21,9 +22,10 @@ from boxmap.world.worlds import file_world_name, read_world, read_world_files, w
 SPLITS = {"train": (0, 1_000_000), "val": (1_000_000, 1_100_000), "test": (1_100_000, 1_200_000)}
 """Disjoint generator-seed ranges of the splits."""
 
-GENERATORS = {"home": generate, "office": random_office}
-"""The plan generators by name: RPLAN-like homes (:func:`~boxmap.world.generate.generate`) and office
-buildings of corridors lined with offices (:func:`~boxmap.world.office.random_office`)."""
+GENERATORS = {"home": generate, "office": random_office, "apartment": random_apartment}
+"""The plan generators by name: RPLAN-like homes (:func:`~boxmap.world.generate.generate`), office
+buildings of corridors lined with offices (:func:`~boxmap.world.office.random_office`) and apartments of
+small rooms (:func:`~boxmap.world.apartment.random_apartment`)."""
 
 
 def generator_of(name: str, what: str = "generator"):
