@@ -17,7 +17,7 @@ eval:
   split: test            # generated plans: test (seeds 1_100_000 + k) or val (1_000_000 + k, for tuning)
   n_plans: 41            # generated: the first n of the split; folder: its first n files
   n_rooms: 5             # rooms of the generated plans
-  generator: home        # generated plans: home (RPLAN-like) | office (corridors lined with offices)
+  generator: home        # generated plans: home (RPLAN-like) | apartment (small rooms) | office (corridors lined with offices)
   n_starts: 3            # random starts per plan (the same for every strategy)
   strategies: [greedy, rh, frontier, frontier_nn, hybrid, oracle]   # also: greedy_gt, rh_gt
   weights: null          # weights file or Lightning checkpoint; null: boxmap/assets/boxmap_small.pt

@@ -33,7 +33,8 @@ def _held_out_args(p: argparse.ArgumentParser, plans: bool = True, crops: int = 
     p.add_argument("--plans-dir", help="a folder of plan files (e.g. real plans): the crops come from its "
                    "--split part (a stable hash of each file's path) instead of generated plans")
     p.add_argument("--generator", default="home", choices=sorted(GENERATORS),
-                   help="generated plans: RPLAN-like homes or offices (corridors lined with offices)")
+                   help="generated plans: RPLAN-like homes, apartments of small rooms or offices "
+                        "(corridors lined with offices)")
 
 
 def build_parser() -> argparse.ArgumentParser:

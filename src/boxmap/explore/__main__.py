@@ -44,7 +44,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--rooms", type=int, default=5, help="rooms of the generated plan when --plan is absent")
     p.add_argument("--generator", default="home", choices=sorted(GENERATORS),
-                   help="generator of the plan when --plan is absent: RPLAN-like homes or offices")
+                   help="generator of the plan when --plan is absent: RPLAN-like homes, apartments of "
+                        "small rooms or offices")
     p.add_argument("--strategy", choices=STRATEGIES, default="frontier", help="exploration strategy")
     p.add_argument("--mode", choices=MODES, help="graph strategies: paper | compact | grid (default: the "
                    "group's, grid; docs/design.md)")
