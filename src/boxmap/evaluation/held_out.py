@@ -7,6 +7,7 @@ from omegaconf import OmegaConf
 from boxmap.configs import compose
 from boxmap.data.selfpred import SelfPredictionCrops
 from boxmap.data.stream import ExplorationCrops
+from boxmap.world.apartment import APARTMENT_ROOMS
 from boxmap.world.office import OFFICE_ROOMS
 from boxmap.world.plans import PlanSource, split_start
 
@@ -26,15 +27,16 @@ def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, see
     first ``n_plans`` files of its ``split`` part: :func:`boxmap.world.plans.plan_files`), with the room
     counts, the episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given;
     with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode;
-    ``generator="office"``: plans of the office generator, of :data:`~boxmap.world.office.OFFICE_ROOMS`
-    rooms unless ``n_rooms`` is given."""
+    ``generator="office"`` or ``"apartment"``: plans of that generator, of
+    :data:`~boxmap.world.office.OFFICE_ROOMS` or :data:`~boxmap.world.apartment.APARTMENT_ROOMS` rooms
+    unless ``n_rooms`` is given."""
     if inputs not in INPUTS:
         raise ValueError(f"inputs must be one of {INPUTS}, not {inputs!r}")
     data = OmegaConf.to_container(compose("config").data, resolve=True)
     start = split_start(split)
     seed = STREAM_SEEDS[split] if seed is None else int(seed)
     if n_rooms is None:
-        n_rooms = data["n_rooms"] if generator == "home" else OFFICE_ROOMS
+        n_rooms = {"office": OFFICE_ROOMS, "apartment": APARTMENT_ROOMS}.get(generator, data["n_rooms"])
     n_rooms = tuple(n_rooms)
     kind, extra = ExplorationCrops, {}
     if inputs == "exploration":

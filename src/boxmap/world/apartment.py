@@ -26,3 +26,7 @@ def random_apartment(seed: int, n_rooms: int = 8, resolution: float = DEFAULT_RE
     """An apartment of ``n_rooms`` rooms (1-12) drawn from ``seed`` with :data:`APARTMENT`."""
     plan = generate(seed, n_rooms, APARTMENT, resolution=resolution)
     return dataclasses.replace(plan, name=f"apt-{seed}-{n_rooms}", meta={**plan.meta, "source": "apartment"})
+
+APARTMENT_ROOMS = (5, 10)
+"""Room counts of the apartments of the held-out crops (``predict score --generator apartment``) and of the
+training mix (the R2V sample's readable plans hold 6.4 rooms on average)."""
