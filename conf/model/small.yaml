@@ -26,6 +26,7 @@ net:
   door_map: false           # true: also the dense direct door head (boxmap.model.door_map)
   door_map_stride: 8        # ... reading the backbone at this stride
   door_map_channels: 64
+  door_map_stem_channels: 0 # >0: the door map also reads the input through its own convolutions
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true

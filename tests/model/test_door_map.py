@@ -121,3 +121,16 @@ def test_overfit_one_batch_doors_through_the_door_map(one_thread, synthetic_batc
     assert door_f1(out, targets, iou_threshold=0.5)["f1"] == 1.0, door_f1(out, targets, iou_threshold=0.5)
     for p, t in zip(outputs_to_predictions(out), targets, strict=True):
         assert len(p.door_boxes) == len(t["door_boxes"])  # every door paired with its two rooms
+
+
+def test_the_door_map_stem_reads_the_input():
+    net = BoxMapNet(**TINY, door_map=True, door_map_stem_channels=8).eval()
+    assert len(net.door_map_head.stem) == 3  # three halvings to stride 8
+    x = torch.zeros(1, 2, 128, 128)
+    with torch.no_grad():
+        base = net(x)["door_map_raw"]
+        x[0, 1, 60:68, 60:68] = 1.0  # the backbone is frozen out of the comparison below
+        net.backbone.features = lambda _x, f=net.backbone.features, x0=torch.zeros_like(x): f(x0)
+        moved = net(x)["door_map_raw"]
+    assert base.shape == moved.shape == (1, 16, 16)
+    assert not torch.equal(base, moved)  # the input reaches the door map through the stem alone

@@ -41,6 +41,8 @@ class BoxMapNet(nn.Module):
             (:func:`boxmap.model.postprocess.door_candidates`). False: the pairwise head only (the paper's).
         door_map_stride: the backbone stride the door map reads (8: one stage finer than the rooms').
         door_map_channels: width of its convolutions.
+        door_map_stem_channels: width of the door map's own convolutions on the input (0: it reads the
+            backbone only).
 
     ``forward(x [B, in_channels, H, W])`` returns a dict (boxes normalised ``(x0, y0, x1, y1)``):
 
@@ -82,6 +84,7 @@ class BoxMapNet(nn.Module):
         door_map: bool = False,
         door_map_stride: int = 8,
         door_map_channels: int = 64,
+        door_map_stem_channels: int = 0,
     ):
         super().__init__()
         self.num_queries = int(num_queries)
@@ -116,6 +119,8 @@ class BoxMapNet(nn.Module):
             self.door_map_head = DoorMapHead(
                 int(backbone_channels[self._door_stage]), int(backbone_channels[-1]),
                 channels=int(door_map_channels), side_range=(lo / 2, hi), negative_slope=negative_slope,
+                stem_channels=int(door_map_stem_channels), in_channels=int(in_channels),
+                stride=int(door_map_stride),
             )
 
     def forward(self, x: Tensor) -> dict[str, Tensor]:
@@ -132,7 +137,7 @@ class BoxMapNet(nn.Module):
         out.update(self.door_head(hs, boxes))
         if self.door_map_head is not None:
             out["door_map_raw"], out["door_map_logits"], out["door_map_boxes"] = self.door_map_head(
-                stages[self._door_stage], stages[-1]
+                stages[self._door_stage], stages[-1], x
             )
         if aux:
             out["aux_outputs"] = [

@@ -11,6 +11,10 @@ one door. Its loss (``door_map_*``, :func:`boxmap.objectives.door_map_loss.door_
 penalty-reduced focal loss on a Gaussian centre heat map plus L1 and GIoU of the box at each door's
 centre cell. Which rooms a door joins is decided afterwards from the geometry
 (:func:`boxmap.model.postprocess.pair_doors_with_rooms`).
+
+With ``stem_channels > 0`` the head also reads the input through convolutions of its own (one stride-2
+convolution per halving down to its stride), so it can be trained on a frozen net whose features were
+learnt for rooms (``model.train_only=[door_map_head.]``).
 """
 
 from __future__ import annotations
@@ -47,6 +51,9 @@ class DoorMapHead(nn.Module):
         channels: width of its two convolutions.
         side_range: ``(min, max)`` of each door side, normalised (sigmoid between them).
         negative_slope: LeakyReLU slope.
+        stem_channels: width of the head's own view of the input (0: none); then ``forward`` takes the
+            input ``x`` too.
+        in_channels, stride: the input's channels and the head's stride (with a stem).
 
     ``forward(fine [B, Cf, h, w], coarse [B, Cc, h', w'])`` returns ``(raw [B, h, w], logits [B, h*w],
     boxes [B, h*w, 4])``: the centre logits before peak picking (what the loss trains), after it
@@ -60,10 +67,20 @@ class DoorMapHead(nn.Module):
         channels: int = 64,
         side_range: tuple[float, float] = (0.02, 0.09),
         negative_slope: float = 0.01,
+        stem_channels: int = 0,
+        in_channels: int = 2,
+        stride: int = 8,
     ):
         super().__init__()
+        self.stem = None
+        if stem_channels:
+            layers, c = [], in_channels
+            for _ in range(max(int(stride).bit_length() - 1, 1)):
+                layers.append(conv_bn_act(c, stem_channels, 2, negative_slope))
+                c = stem_channels
+            self.stem = nn.Sequential(*layers)
         self.body = nn.Sequential(
-            conv_bn_act(fine_channels + coarse_channels, channels, 1, negative_slope),
+            conv_bn_act(fine_channels + coarse_channels + int(stem_channels), channels, 1, negative_slope),
             conv_bn_act(channels, channels, 1, negative_slope),
         )
         self.out = nn.Conv2d(channels, 5, kernel_size=1)
@@ -73,10 +90,13 @@ class DoorMapHead(nn.Module):
             self.out.bias[0] = float(torch.logit(torch.tensor(HEAT_PRIOR)))
         self.side_min, self.side_max = float(side_range[0]), float(side_range[1])
 
-    def forward(self, fine: Tensor, coarse: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    def forward(self, fine: Tensor, coarse: Tensor, x: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
         b, _, h, w = fine.shape
         up = F.interpolate(coarse, size=(h, w), mode="nearest")
-        o = self.out(self.body(torch.cat([fine, up], dim=1)))
+        parts = [fine, up]
+        if self.stem is not None:
+            parts.append(self.stem(x))
+        o = self.out(self.body(torch.cat(parts, dim=1)))
         raw = o[:, 0]
         peak = F.max_pool2d(raw.unsqueeze(1), 3, stride=1, padding=1).squeeze(1) == raw
         logits = torch.where(peak, raw, torch.full_like(raw, SUPPRESSED)).flatten(1)
