@@ -5,6 +5,7 @@ import functools
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from boxmap.errors import BoxMapError
 from boxmap.model import BoxMapNet
@@ -67,3 +68,26 @@ def test_without_train_only_everything_trains():
 def test_a_prefix_matching_nothing_is_a_clear_error():
     with pytest.raises(BoxMapError, match="train_only"):
         _module(train_only=["no_such_head."])
+
+
+def test_a_lightning_fit_keeps_the_frozen_net_as_loaded(tmp_path, train_cfg):
+    import hydra
+
+    from boxmap.training.run import train
+
+    over = ["experiment=smoke", "trainer.max_steps=3", "trainer.val_check_interval=2", "logger=none",
+            "model.net.door_map=true", "model.net.door_map_stem_channels=8",
+            "model.train_only=[door_map_head.]"]
+    cfg = train_cfg(*over)
+    net = hydra.utils.instantiate(cfg.model.net)
+    weights = tmp_path / "start.pt"
+    net_cfg = {k: v for k, v in OmegaConf.to_container(cfg.model.net).items() if k != "_target_"}
+    torch.save({"format": "boxmap-weights", "version": 1, "net": net_cfg, "state_dict": net.state_dict(),
+                "gamma_px": 4.0, "card": {}}, weights)
+    train(train_cfg(*over, f"model.pretrained={weights}"))
+    ck = torch.load(tmp_path / "train" / "smoke" / "checkpoints" / "last.ckpt", map_location="cpu",
+                    weights_only=False)
+    after = {k.removeprefix("net."): v for k, v in ck["state_dict"].items()}
+    before = net.state_dict()
+    changed = {k for k in before if not torch.equal(before[k], after[k])}
+    assert changed and all(k.startswith("door_map_head.") for k in changed), sorted(changed)[:3]

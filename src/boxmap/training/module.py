@@ -124,9 +124,17 @@ class BoxMapLitModule(pl.LightningModule):
 
     def train(self, mode: bool = True):
         super().train(mode)
-        for m in self._frozen_modules:  # frozen parts keep their loaded batch-norm statistics
-            m.eval()
+        self._keep_frozen_in_eval()
         return self
+
+    def _keep_frozen_in_eval(self) -> None:
+        for m in self._frozen_modules:  # frozen parts keep their loaded batch-norm statistics
+            m.training = False
+
+    def on_train_batch_start(self, batch, batch_idx) -> None:
+        # Lightning sets modes without train(): it restores every submodule's captured mode after each
+        # validation, so the frozen parts are put back in eval mode before every step
+        self._keep_frozen_in_eval()
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.net(x)
