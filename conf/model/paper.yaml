@@ -10,6 +10,7 @@ net:
   num_encoder_layers: 4
   num_decoder_layers: 4
   dim_feedforward: 1024
+  door_map: false           # the paper's pairwise door head only
   dropout: 0.1
   num_queries: 6
   decoder: paper

@@ -23,10 +23,10 @@ net:
   aux_outputs: true         # DETR auxiliary decoding losses on the earlier decoder layer(s) (loss match_aux)
   door_max_offset: 0.03     # doors may shift up to ~4 px across the wall
   door_size_range: [0.04, 0.09]   # 0.7-1.6 m doors
-  door_map: false           # true: also the dense direct door head (boxmap.model.door_map)
+  door_map: true            # also the dense direct door head (boxmap.model.door_map); false: the pairwise head only
   door_map_stride: 8        # ... reading the backbone at this stride
   door_map_channels: 64
-  door_map_stem_channels: 0 # >0: the door map also reads the input through its own convolutions
+  door_map_stem_channels: 32  # >0: the door map also reads the input through its own convolutions
 optimizer:
   _target_: torch.optim.AdamW
   _partial_: true

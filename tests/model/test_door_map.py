@@ -75,10 +75,12 @@ def test_predictions_keep_only_paired_doors():
         assert (p.door_rooms[:, 0] < p.door_rooms[:, 1]).all()
 
 
-def test_warm_start_from_the_shipped_model_keeps_its_weights():
-    src, _ = load_net(None)
+def test_warm_start_from_a_model_without_the_door_map_keeps_its_weights():
+    shipped, _ = load_net(None)
     small = yaml.safe_load((Path(CONF_DIR) / "model" / "small.yaml").read_text())["net"]
     cfg = {k: v for k, v in small.items() if k != "_target_"}
+    src = BoxMapNet(**{**cfg, "door_map": False})  # the shipped rooms, without a door map
+    src.load_state_dict({k: v for k, v in shipped.state_dict().items() if not k.startswith("door_map_head.")})
     net = BoxMapNet(**{**cfg, "door_map": True})
     fresh = {k: v.clone() for k, v in net.state_dict().items() if k.startswith("door_map_head.")}
     new = load_weights(net, src.state_dict())
@@ -130,7 +132,8 @@ def test_the_door_map_stem_reads_the_input():
     with torch.no_grad():
         base = net(x)["door_map_raw"]
         x[0, 1, 60:68, 60:68] = 1.0  # the backbone is frozen out of the comparison below
-        net.backbone.features = lambda _x, f=net.backbone.features, x0=torch.zeros_like(x): f(x0)
+        x0, features = torch.zeros_like(x), net.backbone.features
+        net.backbone.features = lambda _x: features(x0)
         moved = net(x)["door_map_raw"]
     assert base.shape == moved.shape == (1, 16, 16)
     assert not torch.equal(base, moved)  # the input reaches the door map through the stem alone

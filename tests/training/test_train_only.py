@@ -19,7 +19,8 @@ TINY = dict(
 
 def _module(**kw):
     return BoxMapLitModule(
-        net=BoxMapNet(**TINY), criterion=torch.nn.Identity(),  # not called: the steps below use their own loss
+        # the criterion is not called: the steps below use their own loss
+        net=BoxMapNet(**TINY), criterion=torch.nn.Identity(),
         optimizer=functools.partial(torch.optim.AdamW, lr=1e-2), **kw,
     )
 

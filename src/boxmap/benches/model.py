@@ -16,8 +16,10 @@ from boxmap.objectives.losses import BoxMapCriterion
 
 def net_and_criterion(name: str) -> tuple[torch.nn.Module, BoxMapCriterion]:
     """The net of ``conf/model/<name>.yaml`` and the training criterion of the default ``loss`` config
-    (matched), without the logging-only terms."""
-    cfg = compose("config", overrides=[f"model={name}"])
+    (matched), without the logging-only terms. ``name`` may carry overrides after commas, e.g.
+    ``small,model.net.door_map=false`` (a variant timed beside its config)."""
+    model, *extra = name.split(",")
+    cfg = compose("config", overrides=[f"model={model}", *extra])
     return hydra.utils.instantiate(cfg.model.net), hydra.utils.instantiate(cfg.loss, log_all=False)
 
 

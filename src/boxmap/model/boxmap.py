@@ -107,11 +107,8 @@ class BoxMapNet(nn.Module):
         self.door_head = DoorHead(
             d_model,
             size_range=(float(door_size_range[0]), float(door_size_range[1])),
-            adjacency_tol=adjacency_tol,
-            adjacency_min_overlap=adjacency_min_overlap,
-            detach_frame=detach_door_frame,
-            max_offset=door_max_offset,
-        )
+            adjacency_tol=adjacency_tol, adjacency_min_overlap=adjacency_min_overlap,
+            detach_frame=detach_door_frame, max_offset=door_max_offset)
         self.door_map_head, self._door_stage = None, -1
         if door_map:
             self._door_stage = door_map_stage(backbone_channels, door_map_stride)

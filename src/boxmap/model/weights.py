@@ -269,6 +269,8 @@ def _legacy_net_config(path: Path, state: dict) -> dict:
     if not small.is_file():
         raise BoxMapError(f"{path}: checkpoint has no net_config hyper-parameter; cannot rebuild the net")
     cfg = {k: v for k, v in yaml.safe_load(small.read_text())["net"].items() if k != "_target_"}
+    if not any(k.startswith("door_map_head.") for k in state):  # older than the door map
+        cfg["door_map"] = False
     if "query_embed.weight" in state and state["query_embed.weight"].ndim:
         cfg["num_queries"] = int(state["query_embed.weight"].shape[0])
     door = sorted((int(k.split(".")[3]), k) for k in state if k.startswith("door_head.box_embed.layers.")

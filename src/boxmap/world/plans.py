@@ -1,11 +1,10 @@
 """Plan splits and plan loading: the one place that says which plans a run sees.
 
-Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split
-is ``GENERATORS[generator](start + k, n_rooms)``: homes (the default), offices or apartments. Folders (and their
+Generated plans come from disjoint generator-seed ranges per split (``SPLITS``); plan ``k`` of a split is
+``GENERATORS[generator](start + k, n_rooms)``: homes (the default), offices or apartments. Folders (and their
 subfolders) hold plan files of any supported format and occupancy maps (:mod:`boxmap.world.worlds` reads
-both), taken in sorted order; a folder's files split into train / val / test by a stable hash of each
-file's path relative to the folder (``FOLDER_SPLITS``), so a file keeps its split when files are added or
-removed.
+both), taken in sorted order; a folder's files split into train / val / test by a stable hash of each file's
+path relative to the folder (``FOLDER_SPLITS``), so a file keeps its split when files are added or removed.
 """
 
 from __future__ import annotations
