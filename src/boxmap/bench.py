@@ -48,9 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--size", type=int, default=256)
     q.add_argument("--seed", type=int, default=0)
     m = add("model", "parameters, CPU latency (batch 1, 1 thread), training step (batch 32, 2 threads)")
-    m.add_argument("--models", nargs="+", default=["small", "paper"],
-                   help="model configs (conf/model), each with optional overrides after commas, e.g. "
-                        "small,model.net.door_map=false")
+    m.add_argument("--models", nargs="+", default=["small", "paper"], help="model configs (conf/model), "
+                   "each with optional overrides after commas, e.g. small,model.net.door_map=false")
     m.add_argument("--batch", type=int, default=32, help="training batch size")
     m.add_argument("--precisions", nargs="+", default=["32-true", "bf16-mixed"], choices=PRECISIONS,
                    help="training-step precisions (trainer.precision) timed side by side")
