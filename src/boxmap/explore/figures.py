@@ -173,7 +173,8 @@ def progression_fig4(result, world, out: str | Path, max_cols: int = 6, final_gr
     idx = [drawable[i] for i in spread_indices(len(drawable), max_cols)]
     rows = 5
     ncol = len(idx) + (final_graph is not None)
-    fig, axes = plt.subplots(rows, ncol, figsize=(2.3 * ncol, 2.3 * rows), dpi=100, squeeze=False)
+    # at least five columns wide: the title and the legend below need the room when an episode is short
+    fig, axes = plt.subplots(rows, ncol, figsize=(2.3 * max(ncol, 5), 2.3 * rows), dpi=100, squeeze=False)
     trail = np.array(result.poses)
     for col, k in enumerate(idx):
         _draw_column(axes, col, snaps[k], kind, world, trail, k)
