@@ -30,6 +30,9 @@ from boxmap.world.plans import plan_files
 from boxmap.world.raster import rasterize
 from boxmap.world.worlds import as_world, read_world, world_name
 
+DECIDE_MODELS_HELP = ("small: the shipped weights; another conf/model name: an untrained net, timing only; "
+                      "NAME@V: each crop predicted in V mirror images, fused (eval.views), e.g. small@8")
+
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every benchmark's arguments (one sub-command each)."""
@@ -61,8 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = add("decide", "ms per update from scan to goal of the graph strategies, by part (1 torch thread)")
     g.add_argument("--strategies", nargs="+", default=["greedy", "rh"], help="graph strategies to time")
     g.add_argument("--modes", nargs="+", default=["paper", "compact", "grid"], help="graph strategy modes")
-    g.add_argument("--models", nargs="+", default=["small", "paper"],
-                   help="small: the shipped weights; another conf/model name: an untrained net, timing only")
+    g.add_argument("--models", nargs="+", default=["small", "paper"], help=DECIDE_MODELS_HELP)
     g.add_argument("--rooms", type=int, nargs="+", default=[5, 12], help="generated plans of these sizes")
     g.add_argument("--data", default="../shared/data",
                    help="folder whose houseexpo/ and rplan/ give the largest real plan (skipped if absent)")

@@ -30,3 +30,9 @@ def net_kwargs(model: str = "small") -> dict:
 
     net = OmegaConf.to_container(compose("config", overrides=[f"model={model}"]).model.net, resolve=True)
     return {k: v for k, v in net.items() if k != "_target_"}
+
+
+def eval_views() -> int:
+    """``eval.views`` of ``conf/evaluate.yaml``: the mirror images each crop is predicted in when exploring
+    (:mod:`boxmap.model.tta`), for exploration runs outside ``python -m boxmap.evaluate``."""
+    return int(compose("evaluate").eval.views)

@@ -16,6 +16,7 @@ from boxmap.evaluation.calibration import calibration, reliability_figure
 from boxmap.evaluation.held_out import INPUTS
 from boxmap.evaluation.prediction_figure import crop_predictions, prediction_figure
 from boxmap.evaluation.score import score
+from boxmap.model.tta import VIEWS
 from boxmap.model.weights import default_weights_path, export_weights, load_net, weights_path_of
 from boxmap.world.plans import GENERATORS
 
@@ -57,6 +58,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="channel 0 of the crops: the accumulated measurements (pre-training) or the model's own "
         "graph rolled out along the episode (what it meets when exploring; fine-tuning's inputs)",
     )
+    c.add_argument("--views", type=int, default=1, choices=VIEWS,
+                   help="mirror images each crop is predicted in, the boxes fused (boxmap.model.tta; "
+                   "exploration evaluates with conf/evaluate.yaml's eval.views; the exploration inputs are "
+                   "rolled out with one view either way)")
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     k = sub.add_parser(
@@ -82,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _score(args) -> None:
     torch.set_num_threads(1)
     res = score(args.path, args.split, args.plans, args.crops, progress=not args.no_progress,
-                inputs=args.inputs, folder=args.plans_dir, generator=args.generator)
+                inputs=args.inputs, folder=args.plans_dir, generator=args.generator, views=args.views)
     text = json.dumps(res, indent=1)
     if args.out:
         Path(args.out).write_text(text + "\n")

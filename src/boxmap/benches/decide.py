@@ -100,17 +100,21 @@ def _wrapped(clock: _Clock):
 
 def predictors(models, weights=None, threshold: float = 0.5) -> dict:
     """``{model: (timed predictor, source or None)}``: ``small`` the shipped weights, any other name an
-    untrained net of ``conf/model/<name>.yaml`` whose predictions are replaced by the shipped model's. Each
-    runs the frozen trace a loaded model runs (:class:`~boxmap.model.weights.Predictor`), built before the
-    timing starts."""
+    untrained net of ``conf/model/<name>.yaml`` whose predictions are replaced by the shipped model's;
+    ``NAME@V`` predicts each crop in ``V`` mirror images (:mod:`boxmap.model.tta`). Each runs what a
+    loaded model runs (the frozen trace for one view, :class:`~boxmap.model.weights.Predictor`), built
+    before the timing starts."""
     shipped = ModelPredictor(load_predictor(weights, threshold=threshold))
     out = {}
     for m in models:
-        if m == "small":
-            out[m] = (shipped, None)
+        name, _, views = m.partition("@")
+        views = int(views or 1)
+        if name == "small":
+            out[m] = (shipped if views == 1 else
+                      ModelPredictor(load_predictor(weights, threshold=threshold, views=views)), None)
         else:
             torch.manual_seed(0)
-            net = Predictor(BoxMapNet(**net_kwargs(m)), threshold=threshold, traced=True)
+            net = Predictor(BoxMapNet(**net_kwargs(name)), threshold=threshold, traced=True, views=views)
             out[m] = (ModelPredictor(net), shipped)
     blank = np.zeros((2, 128, 128), np.float32)
     for timed in {shipped, *(t for t, _ in out.values())}:

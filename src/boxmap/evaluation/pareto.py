@@ -41,7 +41,7 @@ def pareto_sweep(plans, n_starts: int, out, thresholds=PARETO_THRESHOLDS, weight
     """Run the sweep (module docstring) into ``out``; returns the ``pareto.json`` object.
 
     ``run_kw`` goes to :func:`boxmap.explore.batch.evaluate_plans` (``explore``, ``strategy_kwargs``,
-    ``base_seed``, ``workers``)."""
+    ``base_seed``, ``workers``, ``views``)."""
     out = Path(out)
     points: dict[str, list[dict]] = {name: [] for name in PREDICTORS}
     runs = sweep_runs(thresholds)
@@ -51,7 +51,8 @@ def pareto_sweep(plans, n_starts: int, out, thresholds=PARETO_THRESHOLDS, weight
         kind, t = PREDICTORS[name], 0.5 if thr is None else thr
         sub = out / "pareto" / (name if thr is None else f"{name}_t{thr:g}")
         _, summary, _ = evaluate_plans(
-            plans, ["greedy"], n_starts, make_predictor(weights, t, kind), out=sub, weights=weights,
+            plans, ["greedy"], n_starts, make_predictor(weights, t, kind, views=run_kw.get("views", 1)),
+            out=sub, weights=weights,
             threshold=t, kind=kind, progress=False, figures=False, mode=mode, **run_kw)
         g = summary["strategies"]["greedy"]
         points[name].append({"knob": None if thr is None else "threshold", "value": thr,

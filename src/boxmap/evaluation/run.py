@@ -52,7 +52,8 @@ def evaluate(cfg) -> dict:
     if needs and kind == "model":
         torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
     # loaded here even with workers (they load their own): a missing weights file fails at once
-    predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs)
+    views = int(e.get("views", 1) or 1)
+    predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs, views=views)
     plans = plans_of(e)
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None
     out = Path(cfg.out)
@@ -61,7 +62,7 @@ def evaluate(cfg) -> dict:
         plans, strategies, int(e.n_starts), predictor, out=out, explore=explore, strategy_kwargs=skw,
         base_seed=int(e.get("seed", 0)), workers=workers, weights=e.get("weights"),
         threshold=float(e.threshold), kind=kind, progress=bool(e.get("progress", True)),
-        figures=bool(e.get("figures", True)), mode=str(e.get("mode", "grid")),
+        figures=bool(e.get("figures", True)), mode=str(e.get("mode", "grid")), views=views,
     )
     print((out / "table.md").read_text())
     print(f"wrote {out}/summary.json, episodes.csv, table.md, violin.png, progression_*.png")
@@ -70,6 +71,6 @@ def evaluate(cfg) -> dict:
         pareto_sweep(plans, int(e.n_starts), out, thresholds, weights=e.get("weights"),
                      progress=bool(e.get("progress", True)), mode=str(e.get("mode", "grid")), explore=explore,
                      strategy_kwargs=strategy_kwargs_of(e, ["greedy"]), base_seed=int(e.get("seed", 0)),
-                     workers=workers)
+                     workers=workers, views=views)
         print(f"wrote {out}/pareto.json, pareto.png")
     return summary

@@ -28,6 +28,7 @@ def score(
     inputs: str = "pretrain",
     folder: str | None = None,
     generator: str = "home",
+    views: int = 1,
 ) -> dict:
     """Room and door F1 @ IoU 0.5 of a model on held-out crops, as the network gives them and after
     :func:`boxmap.mapping.refine.refine_prediction` on the measured map.
@@ -39,11 +40,13 @@ def score(
     ``inputs="exploration"`` channel 0 of every crop is the model's own graph rolled out along the episode
     (:data:`boxmap.evaluation.held_out.INPUTS`). With ``folder`` the crops come from the plan files of its
     ``split`` part instead (real plans: :func:`boxmap.world.plans.folder_split`); with ``generator``, plans of
-    that generator (:data:`boxmap.world.plans.GENERATORS`).
+    that generator (:data:`boxmap.world.plans.GENERATORS`). ``views``: each crop predicted in that many
+    mirror images, the boxes fused (:mod:`boxmap.model.tta`); the exploration inputs are rolled out with
+    one view either way.
     """
     ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path,
                         folder=folder, generator=generator)
-    predictor = Predictor.load(path, threshold=threshold)
+    predictor = Predictor.load(path, threshold=threshold, views=views)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0
     for s in tqdm(ds, total=n_crops, desc="score", unit="crop", disable=not progress, file=sys.stderr):
@@ -56,7 +59,7 @@ def score(
                 counts[kind + tag] = [a + b for a, b in zip(counts[kind + tag], c[kind], strict=True)]
         n += 1
     out: dict = {"weights": str(weights_path_of(path)), "split": split, "inputs": inputs, "plans": n_plans,
-                 "crops": n}
+                 "crops": n, "views": int(views)}
     for k, (tp, n_pred, n_gt) in counts.items():
         f = f1_scores(tp, n_pred, n_gt)
         out[k] = {"f1": round(f["f1"], 4), "precision": round(f["precision"], 4),

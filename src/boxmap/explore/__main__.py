@@ -16,6 +16,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap import cli
+from boxmap.configs import compose
 from boxmap.errors import BoxMapError, PoseError
 from boxmap.explore.batch import final_memory_bytes, final_rooms
 from boxmap.explore.episode import ExploreConfig, run_episode
@@ -25,6 +26,7 @@ from boxmap.explore.settings import conf_settings
 from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, STRATEGIES, TopoStrategy, final_map, make_strategy
 from boxmap.explore.strategies.views import MODES
 from boxmap.mapping.predictors import ModelPredictor, load_predictor
+from boxmap.model.tta import VIEWS
 from boxmap.sim.robot import check_cell
 from boxmap.world.plans import GENERATORS
 from boxmap.world.worlds import as_world, read_world, world_name
@@ -66,6 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                    "(0.01 = 1%%; docs/noise.md)")
     p.add_argument("--weights", help="model weights or Lightning checkpoint for greedy/rh/frontier_nn/hybrid "
                    "(default: the shipped boxmap/assets/boxmap_small.pt)")
+    p.add_argument("--views", type=int, choices=VIEWS,
+                   help="mirror images each crop is predicted in, the boxes fused (boxmap.model.tta; "
+                   "default: conf/evaluate.yaml's eval.views)")
     p.add_argument("--alpha", type=float,
                    help="graph strategies: room position between centroid (0) and entry door (1) "
                    "(default: conf/strategy/greedy.yaml)")
@@ -108,7 +113,8 @@ def _predictor(args):
     if args.strategy not in NEEDS_MODEL:
         return None
     torch.set_num_threads(1)  # batch-1 inference: more threads only contend
-    return ModelPredictor(load_predictor(args.weights))
+    views = args.views if args.views is not None else int(compose("evaluate").eval.views)
+    return ModelPredictor(load_predictor(args.weights, views=views))
 
 
 def _write(out: Path, res, strategy, world) -> dict:

@@ -75,9 +75,9 @@ def run_one(world, plan_name: str, k: int, j: int, strategy: str, predictor, exp
 _WORKER: dict = {}
 
 
-def _worker_init(weights, threshold, kind):
+def _worker_init(weights, threshold, kind, views=1):
     torch.set_num_threads(1)
-    _WORKER["predictor"] = make_predictor(weights, threshold, kind, needed=True)
+    _WORKER["predictor"] = make_predictor(weights, threshold, kind, needed=True, views=views)
 
 
 def _worker_run(task):
@@ -89,10 +89,11 @@ def _worker_run(task):
 PREDICTORS = ("model", "oracle", "none")
 
 
-def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", needed: bool = True):
-    """The strategies' predictor (``kind``): the model (``weights`` or the shipped file), ``"oracle"``
-    (ground-truth boxes), ``"none"`` (no boxes: what measurements alone give, an ablation), or None when
-    no strategy needs one."""
+def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", needed: bool = True,
+                   views: int = 1):
+    """The strategies' predictor (``kind``): the model (``weights`` or the shipped file; each crop predicted
+    in ``views`` mirror images, :mod:`boxmap.model.tta`), ``"oracle"`` (ground-truth boxes), ``"none"`` (no
+    boxes: what measurements alone give, an ablation), or None when no strategy needs one."""
     if kind not in PREDICTORS:
         raise BoxMapError(f"eval.predictor must be one of {', '.join(PREDICTORS)}, got {kind!r}")
     if kind == "oracle":
@@ -101,7 +102,7 @@ def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", ne
         return None
     if kind == "none":
         return NullPredictor()
-    return ModelPredictor(load_predictor(weights, threshold=threshold))
+    return ModelPredictor(load_predictor(weights, threshold=threshold, views=views))
 
 
 def _finished_and_todo(plans, strategies, n_starts: int, out: Path | None) -> tuple[dict, list]:
@@ -130,11 +131,11 @@ def _write_episode(out: Path, task, row: dict, ep_json: dict) -> None:
 
 
 def _run_pool(todo, finish, bar, workers: int, weights, threshold: float, kind: str, explore,
-              strategy_kwargs, base_seed: int) -> None:
+              strategy_kwargs, base_seed: int, views: int = 1) -> None:
     """The tasks on ``workers`` spawned processes, each with its own predictor."""
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
-                             initargs=(weights, threshold, kind)) as ex:
+                             initargs=(weights, threshold, kind, views)) as ex:
         futs = {ex.submit(_worker_run, (*t, explore, strategy_kwargs, base_seed)): t for t in todo}
         for f in as_completed(futs):
             row, ep = f.result()
@@ -169,7 +170,7 @@ def _write_tables(out: Path, ordered: list[dict], summary: dict, strategies) -> 
 
 
 def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwargs, base_seed: int,
-                  weights, threshold: float, kind: str) -> dict[str, Path]:
+                  weights, threshold: float, kind: str, views: int = 1) -> dict[str, Path]:
     """``progression_<strategy>.png`` of the first episode (plan 0, start 0) of each strategy, unless
     already there."""
     name, plan = plan
@@ -179,7 +180,7 @@ def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwar
         path = out / f"progression_{s}.png"
         if not path.is_file():
             pred = predictor if predictor is not None or s not in NEEDS_MODEL else \
-                make_predictor(weights, threshold, kind)
+                make_predictor(weights, threshold, kind, views=views)
             _, res, graph = run_one(world, name, 0, 0, s, pred, explore, strategy_kwargs, base_seed,
                                     keep_snapshots=True)
             progression_fig4(res, world, path, final_graph=graph)
@@ -190,9 +191,11 @@ def _progressions(out: Path, plan, strategies, predictor, explore, strategy_kwar
 def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None = None, explore=None,
                    strategy_kwargs=None, base_seed: int = 0, workers: int = 1, weights=None,
                    threshold: float = 0.5, kind: str = "model", progress: bool = True,
-                   figures: bool = True, mode: str = "grid") -> tuple[list[dict], dict, dict]:
+                   figures: bool = True, mode: str = "grid", views: int = 1) -> tuple[list[dict], dict, dict]:
     """Run (or reuse from ``out``) every episode; write the outputs when ``out`` is given. ``mode`` (the
-    graph strategies' ``eval.mode``) names the table's rows and is the summary's ``mode`` field.
+    graph strategies' ``eval.mode``) names the table's rows and is the summary's ``mode`` field;
+    ``weights``, ``threshold``, ``kind`` and ``views`` build the workers' predictors
+    (:func:`make_predictor`), ``predictor`` is this process's.
 
     Returns ``(rows, summary, figures)`` with ``figures = {name: path}`` of the written PNGs.
     """
@@ -209,7 +212,8 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
 
     bar = tqdm(total=len(todo), desc="episodes", disable=not progress, dynamic_ncols=True)
     if workers > 1 and len(todo) > 1:
-        _run_pool(todo, finish, bar, workers, weights, threshold, kind, explore, strategy_kwargs, base_seed)
+        _run_pool(todo, finish, bar, workers, weights, threshold, kind, explore, strategy_kwargs, base_seed,
+                  views)
     else:
         _run_serial(todo, finish, bar, predictor, explore, strategy_kwargs, base_seed)
     bar.close()
@@ -220,5 +224,5 @@ def evaluate_plans(plans, strategies, n_starts: int, predictor, out: Path | None
         figs["violin"] = _write_tables(out, ordered, summary, strategies)
         if figures and plans:
             figs.update(_progressions(out, plans[0], strategies, predictor, explore, strategy_kwargs,
-                                      base_seed, weights, threshold, kind))
+                                      base_seed, weights, threshold, kind, views))
     return ordered, summary, figs

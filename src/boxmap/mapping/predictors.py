@@ -86,7 +86,7 @@ class ModelPredictor:
         return self.predictor.predict(np.asarray(inputs, np.float32)[None])[0]
 
 
-def load_predictor(path=None, threshold: float = 0.5, device: str = "cpu") -> Predictor:
+def load_predictor(path=None, threshold: float = 0.5, device: str = "cpu", views: int = 1) -> Predictor:
     """:class:`boxmap.model.weights.Predictor` from a weights file or checkpoint (default: the shipped
-    model)."""
-    return Predictor.load(path, threshold=threshold, device=device)
+    model), each crop predicted in ``views`` mirror images (:mod:`boxmap.model.tta`)."""
+    return Predictor.load(path, threshold=threshold, device=device, views=views)

@@ -24,6 +24,7 @@ from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.model.boxmap import BoxMapNet
 from boxmap.model.postprocess import CropPrediction, outputs_to_predictions
 from boxmap.model.safe_load import torch_load
+from boxmap.model.tta import tta_predictions
 
 DEFAULT_WEIGHTS = "boxmap_small.pt"
 """File name of the shipped model inside the package's ``assets`` folder."""
@@ -74,17 +75,21 @@ class Predictor:
 
     def __init__(
         self, net: torch.nn.Module, threshold: float = 0.5, gamma_px: float = GAMMA_PX, device: str = "cpu",
-        traced: bool = False,
+        traced: bool = False, views: int = 1,
     ):
         self.net = net.to(device).eval()
         self.threshold = float(threshold)
         self.gamma_px = float(gamma_px)
         self.device = device
         self.traced = bool(traced)
+        self.views = int(views)
+        """Mirror images each crop is predicted in, fused (:mod:`boxmap.model.tta`; 1: the crop alone)."""
         self._trace: dict[tuple[int, ...], torch.jit.ScriptModule] = {}
 
-    def _forward(self, x: torch.Tensor) -> dict:
-        if not self.traced or x.shape[0] != 1:
+    def _forward(self, x: torch.Tensor, any_batch: bool = False) -> dict:
+        """The net's outputs; traced for batch-1 inputs (``any_batch``: for every batch size, the fused
+        views of one crop at a time, whose batch is always ``views``)."""
+        if not self.traced or (x.shape[0] != 1 and not any_batch):
             return self.net(x)
         key = tuple(x.shape)
         if key not in self._trace:
@@ -105,15 +110,18 @@ class Predictor:
             raise BoxMapError(f"predictor input must be [B, 2, H, W] or [2, H, W], got {tuple(x.shape)}")
         if not torch.isfinite(x).all():
             raise BoxMapError("predictor input has NaN or infinite values")
+        if self.views > 1:
+            net = (lambda m: self._forward(m, any_batch=x.shape[0] == 1))
+            return tta_predictions(net, x.to(self.device), self.views, self.threshold)
         return outputs_to_predictions(self._forward(x.to(self.device)), self.threshold)
 
     @classmethod
     def load(cls, path: str | Path | None = None, threshold: float = 0.5, device: str = "cpu",
-             traced: bool = True) -> Predictor:
+             traced: bool = True, views: int = 1) -> Predictor:
         """From a weights file or a Lightning checkpoint (default: the shipped model); batch-1 inputs run
         a frozen trace of it (``traced``)."""
         net, gamma = load_net(path)
-        return cls(net, threshold=threshold, gamma_px=gamma, device=device, traced=traced)
+        return cls(net, threshold=threshold, gamma_px=gamma, device=device, traced=traced, views=views)
 
 
 def load_net(path: str | Path | None = None, data: bytes | None = None) -> tuple[torch.nn.Module, float]:

@@ -30,6 +30,7 @@ import lightning.pytorch as pl
 import numpy as np
 import torch
 
+from boxmap.configs import eval_views
 from boxmap.explore.batch import evaluate_plans
 from boxmap.explore.summary import table_markdown
 from boxmap.geometry.conventions import GAMMA_PX
@@ -50,6 +51,7 @@ class ExplorationEvalCallback(pl.Callback):
         max_updates: int = 30,
         figures: bool = True,
         threshold: float = 0.5,
+        views: int | None = None,
     ):
         self.every_n_epochs = int(every_n_epochs) if every_n_epochs else 0
         self.every_n_val = int(every_n_val) if every_n_val else 0
@@ -60,6 +62,8 @@ class ExplorationEvalCallback(pl.Callback):
         self.max_updates = int(max_updates)
         self.figures = bool(figures)
         self.threshold = float(threshold)
+        self.views = views
+        """Mirror images each crop is predicted in (:mod:`boxmap.model.tta`); None: ``eval.views``."""
         self._n_val = 0
         self._last_epoch = None
         self.last_summary: dict | None = None
@@ -88,7 +92,8 @@ class ExplorationEvalCallback(pl.Callback):
     def run(self, trainer, pl_module) -> dict:
         net = copy.deepcopy(pl_module.net).cpu().eval()
         gamma = getattr(pl_module, "gamma_px", GAMMA_PX)
-        predictor = ModelPredictor(Predictor(net, threshold=self.threshold, gamma_px=gamma))
+        views = int(self.views or eval_views())
+        predictor = ModelPredictor(Predictor(net, threshold=self.threshold, gamma_px=gamma, views=views))
         root = Path(trainer.log_dir or trainer.default_root_dir or ".")
         out = root / "exploration" / f"step{trainer.global_step:06d}"
         threads = torch.get_num_threads()

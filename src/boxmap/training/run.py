@@ -17,6 +17,7 @@ import lightning.pytorch as pl
 import torch
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from boxmap.configs import eval_views
 from boxmap.errors import BoxMapError
 from boxmap.explore.batch import evaluate_plans
 from boxmap.explore.settings import conf_settings
@@ -121,7 +122,8 @@ def exploration_table(module, tcfg, out: Path) -> str:
     torch.set_num_threads(1)  # batch-1 inference: more threads only contend
     try:
         net = copy.deepcopy(module.net).cpu().eval()
-        predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px))
+        views = int(tcfg.get("views") or eval_views())
+        predictor = ModelPredictor(Predictor(net, gamma_px=module.gamma_px, views=views))
         plans = load_plans(None, int(tcfg.n_plans), int(tcfg.n_rooms))
         mode = str(tcfg.get("mode", "grid"))
         strategies = list(tcfg.strategies)
