@@ -24,7 +24,7 @@ eval:
   predictor: model       # model | oracle (ground-truth crop boxes) | none (no boxes: measurements alone)
   mode: grid             # graph strategies (greedy, rh, hybrid's graph part): paper | compact | grid
   threshold: 0.5         # existence probability of kept boxes
-  views: 1               # mirror images each crop is predicted in, the boxes fused: 1 | 2 | 4 | 8 (boxmap.model.tta)
+  views: 2               # mirror images each crop is predicted in, the boxes fused: 1 | 2 | 4 | 8 (boxmap.model.tta)
   workers: 1             # parallel episode processes (each loads the model)
   torch_threads: 1       # torch threads per process (batch-1 inference is fastest on one)
   seed: 0                # base of the start seeds

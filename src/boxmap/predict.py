@@ -59,9 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
         "graph rolled out along the episode (what it meets when exploring; fine-tuning's inputs)",
     )
     c.add_argument("--views", type=int, default=1, choices=VIEWS,
-                   help="mirror images each crop is predicted in, the boxes fused (boxmap.model.tta; "
-                   "exploration evaluates with conf/evaluate.yaml's eval.views; the exploration inputs are "
-                   "rolled out with one view either way)")
+                   help="mirror images each crop is predicted in, the boxes fused, the exploration inputs' "
+                   "rollouts too (boxmap.model.tta; exploration runs with conf/evaluate.yaml's eval.views)")
     c.add_argument("--out", help="also write the JSON here")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     k = sub.add_parser(

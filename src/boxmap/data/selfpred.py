@@ -45,10 +45,12 @@ from boxmap.world.raster import rasterize
 
 class RolloutModel:
     """A predictor that reloads its weights when the file they come from changes."""
-    def __init__(self, weights_path: str | None, fallback: str | None, threshold: float = 0.5):
+    def __init__(self, weights_path: str | None, fallback: str | None, threshold: float = 0.5,
+                 views: int = 1):
         self.weights_path = weights_path
         self.fallback = fallback
         self.threshold = threshold
+        self.views = int(views)
         self._mtime = None
         self._source = None
         self.predictor = None
@@ -60,7 +62,7 @@ class RolloutModel:
         mtime = os.path.getmtime(path) if os.path.exists(path) else None
         if self.predictor is None or path != self._source or mtime != self._mtime:
             torch.set_num_threads(1)
-            self.predictor = Predictor.load(path, threshold=self.threshold)
+            self.predictor = Predictor.load(path, threshold=self.threshold, views=self.views)
             self._source, self._mtime = path, mtime
         return self.predictor
 
@@ -116,6 +118,7 @@ class SelfPredictionCrops(ExplorationCrops):
         weights_path: the file the training process refreshes (:class:`RolloutWeights`).
         fallback_weights: used until ``weights_path`` exists (the pretrained model).
         threshold: existence threshold of the rollout predictions.
+        views: mirror images each rollout crop is predicted in (:mod:`boxmap.model.tta`).
         refine: refine the rollout predictions on the measured map (as exploration does).
         rollout: ``frontier``, ``greedy`` (paper mode, the strategy's ``conf/`` settings) or ``alternate``
             (greedy on odd plan indices).
@@ -128,6 +131,7 @@ class SelfPredictionCrops(ExplorationCrops):
         weights_path: str | None = None,
         fallback_weights: str | None = None,
         threshold: float = 0.5,
+        views: int = 1,
         refine: bool = True,
         rollout: str = "frontier",
         **kw,
@@ -136,7 +140,7 @@ class SelfPredictionCrops(ExplorationCrops):
         if rollout not in self.ROLLOUTS:
             known = ", ".join(self.ROLLOUTS)
             raise ValueError(f"data.selfpred.rollout must be one of {known}, got {rollout!r}")
-        self.model = RolloutModel(weights_path, fallback_weights, threshold)
+        self.model = RolloutModel(weights_path, fallback_weights, threshold, views)
         self.refine = bool(refine)
         self.rollout = rollout
         self._greedy: dict | None = None

@@ -22,11 +22,13 @@ meets when it explores and that fine-tuning trains on: :mod:`boxmap.data.selfpre
 
 def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, seed: int | None = None,
                    n_rooms=None, labels: dict | None = None, inputs: str = "pretrain",
-                   weights=None, folder: str | None = None, generator: str = "home") -> ExplorationCrops:
+                   weights=None, folder: str | None = None, generator: str = "home",
+                   views: int = 1) -> ExplorationCrops:
     """Frontier-episode crops of the split's first ``n_plans`` generated plans (or, with ``folder``, of the
     first ``n_plans`` files of its ``split`` part: :func:`boxmap.world.plans.plan_files`), with the room
     counts, the episodes' ``explore`` settings and the label rule of ``conf/data/stream.yaml`` unless given;
-    with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode;
+    with ``inputs="exploration"`` channel 0 is the graph of ``weights`` rolled out along each episode (each
+    crop predicted in ``views`` mirror images, :mod:`boxmap.model.tta`);
     ``generator="office"`` or ``"apartment"``: plans of that generator, of
     :data:`~boxmap.world.office.OFFICE_ROOMS` or :data:`~boxmap.world.apartment.APARTMENT_ROOMS` rooms
     unless ``n_rooms`` is given."""
@@ -40,7 +42,8 @@ def held_out_crops(split: str = "val", n_plans: int = 16, n_crops: int = 64, see
     n_rooms = tuple(n_rooms)
     kind, extra = ExplorationCrops, {}
     if inputs == "exploration":
-        kind, extra = SelfPredictionCrops, {"fallback_weights": None if weights is None else str(weights)}
+        kind, extra = SelfPredictionCrops, {"fallback_weights": None if weights is None else str(weights),
+                                            "views": int(views)}
     if folder:
         source = PlanSource(n_plans=n_plans, folder=str(folder), split=split)
     else:

@@ -41,11 +41,10 @@ def score(
     (:data:`boxmap.evaluation.held_out.INPUTS`). With ``folder`` the crops come from the plan files of its
     ``split`` part instead (real plans: :func:`boxmap.world.plans.folder_split`); with ``generator``, plans of
     that generator (:data:`boxmap.world.plans.GENERATORS`). ``views``: each crop predicted in that many
-    mirror images, the boxes fused (:mod:`boxmap.model.tta`); the exploration inputs are rolled out with
-    one view either way.
+    mirror images, the boxes fused (:mod:`boxmap.model.tta`), the exploration inputs' rollouts too.
     """
     ds = held_out_crops(split, n_plans, n_crops, seed, n_rooms, labels, inputs=inputs, weights=path,
-                        folder=folder, generator=generator)
+                        folder=folder, generator=generator, views=views)
     predictor = Predictor.load(path, threshold=threshold, views=views)
     counts = {k: [0, 0, 0] for k in ("room", "door", "room_refined", "door_refined")}
     n = 0
