@@ -111,7 +111,11 @@ class Predictor:
         if not torch.isfinite(x).all():
             raise BoxMapError("predictor input has NaN or infinite values")
         if self.views > 1:
-            net = (lambda m: self._forward(m, any_batch=x.shape[0] == 1))
+            one = x.shape[0] == 1
+
+            def net(m: torch.Tensor) -> dict:
+                return self._forward(m, any_batch=one)
+
             return tta_predictions(net, x.to(self.device), self.views, self.threshold)
         return outputs_to_predictions(self._forward(x.to(self.device)), self.threshold)
 
