@@ -16,6 +16,7 @@ data:
     weights_path: ${paths.run_dir}/rollout_weights.pt
     fallback_weights: ${model.pretrained}
     rollout: frontier          # frontier | greedy (paper mode, the model drives) | alternate
+    views: 1                   # mirror images each rollout crop is predicted in (boxmap.model.tta; eval.views)
 callbacks:
   rollout_weights:
     _target_: boxmap.data.selfpred.RolloutWeights

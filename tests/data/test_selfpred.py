@@ -93,3 +93,13 @@ def test_greedy_rollout_feeds_the_strategy_graph_back(tmp_path):
     assert poses["greedy"][0] == poses["frontier"][0] and poses["greedy"] != poses["frontier"]  # same start
     with pytest.raises(ValueError, match="rollout must be one of"):
         SelfPredictionCrops(PlanSource(n_plans=1, seed_start=3, n_rooms=4), rollout="spiral", **kw)
+
+
+def test_rollouts_predict_in_the_views_asked_for(tmp_path):
+    w = tmp_path / "w.pt"
+    tiny_weights(w)
+    ds = SelfPredictionCrops(PlanSource(n_plans=1, seed_start=3, n_rooms=4), explore={"max_updates": 2},
+                             length=2, fallback_weights=str(w), views=4, refine=False)
+    assert ds.model.refresh().views == 4
+    assert len(list(ds)) == 2
+    assert RolloutModel(None, str(w)).refresh().views == 1
