@@ -20,7 +20,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap.benches.decide import PARTS, _Clock, _TimedPredictor, _wrapped, summarize_ms
-from boxmap.configs import compose
+from boxmap.configs import compose, eval_views
 from boxmap.explore.episode import ExploreConfig, run_episode
 from boxmap.explore.settings import conf_settings
 from boxmap.explore.strategies import CLASSES, NEEDS_MODEL, TopoStrategy, make_strategy
@@ -80,7 +80,7 @@ def bench_explore(worlds: dict, strategies=("greedy", "frontier"), mode: str = "
     explore = dict(explore or OmegaConf.to_container(compose("evaluate").eval.explore, resolve=True))
     try:
         needs = any(s in NEEDS_MODEL for s in strategies)
-        predictor = ModelPredictor(load_predictor(weights)) if needs else None
+        predictor = ModelPredictor(load_predictor(weights, views=eval_views())) if needs else None
         out: dict = {}
         for wname, world in worlds.items():
             row = world_size(world)
