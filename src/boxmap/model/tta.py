@@ -2,13 +2,18 @@
 
 A floorplan is the same floorplan mirrored, and the net is not built to be equivariant to it (positional
 encodings, learned queries), so its mirrored predictions err differently. :func:`tta_predictions` runs the
-net on the crop and on its ``views - 1`` mirror images (left-right, up-down, both), maps every predicted
-box back, and fuses the sets as weighted box fusion does: boxes of all views sorted by probability, each
-joining the first cluster whose first box it overlaps at IoU >= ``iou`` (one box per view and cluster), a
+net on the crop and on ``views - 1`` of its mirror images and transposes (:data:`VIEWS`), maps every
+predicted box back, and fuses the sets as weighted box fusion does: boxes of all views sorted by
+probability, each joining the first cluster whose first box it overlaps at IoU >= :data:`ROOM_IOU`
+(:data:`DOOR_IOU` for doors; one box per view and cluster), a
 cluster's box the probability-weighted mean of its boxes and its probability their sum over ``views`` (a
 room one view alone sees counts a quarter of its probability in four). Rooms and doors are fused apart;
 the doors are then joined to the fused rooms as the net's own are
 (:func:`boxmap.model.postprocess.pair_doors_with_rooms`).
+
+Written here rather than taken from ``ensemble_boxes.weighted_boxes_fusion``: that one lets two boxes of
+one model join a cluster, which would let one view vote twice for a room (the net's queries often place
+two near-duplicates), and it would be a dependency for these sixty lines.
 """
 
 from __future__ import annotations
@@ -24,9 +29,14 @@ VIEWS = (1, 2, 4, 8)
 those four transposed too (the eight symmetries of the square)."""
 _MIRRORS = ((False, False), (True, False), (False, True), (True, True))
 _FLIPS = tuple((t, lr, ud) for t in (False, True) for lr, ud in _MIRRORS)
-"""(transposed, left-right, up-down) of each view, in the order they are added; transposed first."""
+"""(transposed, left-right, up-down) of each view, in the order they are added: the four mirrors, then the
+same four of the transposed crop (the transpose is applied before the flips)."""
 CANDIDATE_SHARE = 0.25
 """A view's box enters the fusion at probability >= this share of the threshold."""
+ROOM_IOU = 0.55
+"""IoU with a cluster's first box at which a view's room box joins the cluster."""
+DOOR_IOU = 0.3
+"""The same for doors (6-pixel boxes: a one-pixel shift costs a third of their IoU)."""
 
 
 def mirrored(x: torch.Tensor, views: int) -> torch.Tensor:
@@ -85,8 +95,8 @@ def fuse(boxes: list[np.ndarray], probs: list[np.ndarray], iou: float,
     return fused[order], score[order]
 
 
-def tta_predictions(net, x: torch.Tensor, views: int, threshold: float = 0.5, room_iou: float = 0.55,
-                    door_iou: float = 0.3) -> list[CropPrediction]:
+def tta_predictions(net, x: torch.Tensor, views: int, threshold: float = 0.5, room_iou: float = ROOM_IOU,
+                    door_iou: float = DOOR_IOU) -> list[CropPrediction]:
     """One :class:`CropPrediction` per sample of ``x [B, 2, S, S]`` from ``views`` mirror images fused
     (see the module docstring)."""
     if views not in VIEWS:
