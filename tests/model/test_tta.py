@@ -111,3 +111,13 @@ def test_traced_views_match_the_eager_net():
     assert len(a.room_boxes) == len(b.room_boxes) and len(a.door_boxes) == len(b.door_boxes)
     np.testing.assert_allclose(a.room_boxes, b.room_boxes, atol=1e-4)
     np.testing.assert_allclose(a.room_scores, b.room_scores, atol=1e-4)
+
+
+def test_a_view_count_fusion_cannot_make_is_refused_by_name():
+    from boxmap.errors import BoxMapError
+    from boxmap.explore.batch import make_predictor
+
+    with pytest.raises(BoxMapError, match="views"):
+        Predictor(FixedCorner(), views=3)
+    with pytest.raises(BoxMapError, match="eval.views must be one of 1, 2, 4, 8"):
+        make_predictor(kind="oracle", views="two")

@@ -110,7 +110,7 @@ def run_analysis(overrides: Sequence[str], out: Path, worst: int = 4, progress: 
     skw = strategy_kwargs_of(e, ["greedy"])
     explore = OmegaConf.to_container(e.explore, resolve=True)
     predictors = {"network": make_predictor(e.get("weights"), float(e.threshold), "model",
-                                            views=int(e.get("views", 1) or 1)),
+                                            views=e.get("views", 1)),
                   "ground truth": make_predictor(kind="oracle")}
     plans = plans_of(e)
     tasks = [(k, name, plan, j) for k, (name, plan) in enumerate(plans) for j in range(int(e.n_starts))]

@@ -52,7 +52,7 @@ def evaluate(cfg) -> dict:
     if needs and kind == "model":
         torch.set_num_threads(int(e.get("torch_threads", 1) or 1))  # batch-1 inference: threads only contend
     # loaded here even with workers (they load their own): a missing weights file fails at once
-    views = int(e.get("views", 1) or 1)
+    views = e.get("views", 1)  # checked by make_predictor
     predictor = make_predictor(e.get("weights"), float(e.threshold), kind, needed=needs, views=views)
     plans = plans_of(e)
     explore = OmegaConf.to_container(e.explore, resolve=True) if e.get("explore") is not None else None

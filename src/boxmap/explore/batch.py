@@ -23,6 +23,7 @@ from boxmap.explore.metrics import episode_metrics, graph_room_masks, gt_room_ma
 from boxmap.explore.strategies import NEEDS_MODEL, OracleStrategy, final_map, make_strategy
 from boxmap.explore.summary import details, row_labels, summarize, table_markdown, write_csv
 from boxmap.mapping.predictors import ModelPredictor, NullPredictor, load_predictor
+from boxmap.model.tta import VIEWS
 from boxmap.world.worlds import as_world
 
 
@@ -96,6 +97,8 @@ def make_predictor(weights=None, threshold: float = 0.5, kind: str = "model", ne
     boxes: what measurements alone give, an ablation), or None when no strategy needs one."""
     if kind not in PREDICTORS:
         raise BoxMapError(f"eval.predictor must be one of {', '.join(PREDICTORS)}, got {kind!r}")
+    if views not in VIEWS:
+        raise BoxMapError(f"eval.views must be one of {', '.join(map(str, VIEWS))}, got {views!r}")
     if kind == "oracle":
         return "oracle"
     if not needed:

@@ -24,7 +24,7 @@ from boxmap.geometry.conventions import GAMMA_PX
 from boxmap.model.boxmap import BoxMapNet
 from boxmap.model.postprocess import CropPrediction, outputs_to_predictions
 from boxmap.model.safe_load import torch_load
-from boxmap.model.tta import tta_predictions
+from boxmap.model.tta import VIEWS, tta_predictions
 
 DEFAULT_WEIGHTS = "boxmap_small.pt"
 """File name of the shipped model inside the package's ``assets`` folder."""
@@ -82,6 +82,9 @@ class Predictor:
         self.gamma_px = float(gamma_px)
         self.device = device
         self.traced = bool(traced)
+        if views not in VIEWS:
+            raise BoxMapError(f"views: each crop is predicted in one of {', '.join(map(str, VIEWS))} "
+                              f"views, got {views!r}")
         self.views = int(views)
         """Mirror images each crop is predicted in, fused (:mod:`boxmap.model.tta`; 1: the crop alone)."""
         self._trace: dict[tuple[int, ...], torch.jit.ScriptModule] = {}
