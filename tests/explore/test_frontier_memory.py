@@ -121,3 +121,14 @@ def test_the_scan_frontiers_in_the_box_the_robot_stands_in_count_while_the_scan_
     assert unseen_where_standing(seen, [here], pose, scan, known_share=0.75) == []  # ... which passes 0.75
     assert unseen_where_standing(seen, [elsewhere], pose, scan, known_share=0.95) == []
     assert unseen_where_standing(seen, [here], (30, 30), scan, known_share=0.95) == []  # not standing in it
+
+
+def test_a_frontier_beyond_the_reachable_map_is_looked_at_from_near_it():
+    from boxmap.explore.strategies.frontier import reachable_cell
+
+    costs = np.full((10, 10), np.inf)
+    costs[:, :4] = 1.0  # A* reaches columns 0-3 only
+    cells = np.array([[5, 6], [6, 6]])  # a frontier two columns beyond
+    assert reachable_cell(cells, (5, 6), costs) is None
+    assert reachable_cell(cells, (5, 6), costs, near_px=1) is None
+    assert reachable_cell(cells, (5, 6), costs, near_px=3) == (5, 3)

@@ -132,6 +132,10 @@ class TopoGraph:
     erase it. None: off."""
     keep_measured_side_px: float = 6.0
     """... when that part has sides of at least this many pixels."""
+    door_rings: bool = True
+    """:meth:`render` draws the ring of walls around open door boxes too (True), or only around room boxes,
+    the doors cut through it (False): a door whose far end no room box covers then ends in unknown space,
+    a frontier, instead of a wall."""
     rooms: dict[int, RoomBox] = field(default_factory=dict)
     doors: dict[int, DoorBox] = field(default_factory=dict)
     same_room: set = field(default_factory=set)
@@ -320,12 +324,12 @@ class TopoGraph:
         return g
 
     # --- rendering -------------------------------------------------------------------------------------
-    def free_mask(self, shape=None, open_doors_only: bool = True) -> np.ndarray:
+    def free_mask(self, shape=None, open_doors_only: bool = True, doors: bool = True) -> np.ndarray:
         shape = tuple(shape or self.shape)
         free = np.zeros(shape, dtype=bool)
         for r in self.rooms.values():
             free[box_cells(r.box, shape)] = True
-        for d in self.doors.values():
+        for d in self.doors.values() if doors else ():
             if d.open or not open_doors_only:
                 free[box_cells(d.box, shape)] = True
         return free
@@ -334,7 +338,8 @@ class TopoGraph:
         """M̂^topo ``uint8 [H, W]``: FREE in boxes and open doors, OCCUPIED around them, else UNKNOWN."""
         free = self.free_mask(shape)
         out = np.full(free.shape, UNKNOWN, dtype=np.uint8)
-        ring = cv2.dilate(free.astype(np.uint8), np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT,
+        walled = free if self.door_rings or not self.doors else self.free_mask(shape, doors=False)
+        ring = cv2.dilate(walled.astype(np.uint8), np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT,
                           borderValue=0).astype(bool) & ~free
         out[ring] = OCCUPIED
         out[free] = FREE

@@ -51,13 +51,15 @@ class FrontierStrategy:
 
 
 def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit_px: float,
-                    info: dict | None = None, costs: np.ndarray | None = None) -> Decision:
+                    info: dict | None = None, costs: np.ndarray | None = None, near_px: int = 0) -> Decision:
     """The reachable frontier with the highest reward, skipping goals already measured from.
 
     Reachability is on the accumulated map with the episode's inflation (one Dijkstra from the robot);
     a frontier whose preferred cell is unreachable goes to its nearest reachable cell. With none left the
     reason is ``unreachable`` (some could not be reached) or ``exhausted`` (only measured-from goals).
-    ``costs``: path lengths from the robot computed elsewhere (another map), instead.
+    ``costs``: path lengths from the robot computed elsewhere (another map), instead; ``near_px``: a
+    frontier none of whose cells is reachable goes to the reachable cell this near it
+    (:func:`reachable_cell`).
     """
     grid, pose = state.map.grid, state.robot.cell
     info = dict(info or {})
@@ -73,7 +75,7 @@ def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit
     visited = np.array(state.visited, dtype=float).reshape(-1, 2)
     n_unreachable = 0
     for k in np.argsort(-np.asarray(rewards), kind="stable"):
-        goal = reachable_cell(frontiers[k].cells, frontiers[k].goal, costs)
+        goal = reachable_cell(frontiers[k].cells, frontiers[k].goal, costs, near_px)
         if goal is None:
             n_unreachable += 1
             continue
@@ -84,13 +86,34 @@ def choose_frontier(state: EpisodeState, frontiers, rewards: np.ndarray, revisit
     return Decision(None, "unreachable" if n_unreachable else "exhausted", candidates=cands, info=info)
 
 
-def reachable_cell(cells: np.ndarray, preferred, costs: np.ndarray):
-    """``preferred`` if reachable, else the reachable cell of the segment nearest to it, else None."""
+def reachable_cell(cells: np.ndarray, preferred, costs: np.ndarray, near_px: int = 0):
+    """``preferred`` if reachable, else the reachable cell of the segment nearest to it, else (``near_px``
+    > 0) the reachable cell within ``near_px`` of the segment nearest to ``preferred``, else None."""
     if np.isfinite(costs[preferred[0], preferred[1]]):
         return (int(preferred[0]), int(preferred[1]))
     ok = np.isfinite(costs[cells[:, 0], cells[:, 1]])
     if not ok.any():
-        return None
+        return _reachable_near(cells, preferred, costs, int(near_px)) if near_px > 0 else None
     c = cells[ok]
     k = int(np.argmin(((c - np.asarray(preferred)) ** 2).sum(axis=1)))
     return (int(c[k, 0]), int(c[k, 1]))
+
+
+def _reachable_near(cells: np.ndarray, preferred, costs: np.ndarray, r: int):
+    """The reachable cell within ``r`` cells (Chebyshev) of one of ``cells`` nearest to ``preferred``, or
+    None."""
+    h, w = costs.shape
+    r0, c0 = max(int(cells[:, 0].min()) - r, 0), max(int(cells[:, 1].min()) - r, 0)
+    r1, c1 = min(int(cells[:, 0].max()) + r + 1, h), min(int(cells[:, 1].max()) + r + 1, w)
+    near = np.zeros((r1 - r0, c1 - c0), bool)
+    for dr in range(-r, r + 1):
+        for dc in range(-r, r + 1):
+            rr, cc = cells[:, 0] + dr - r0, cells[:, 1] + dc - c0
+            ok = (rr >= 0) & (rr < near.shape[0]) & (cc >= 0) & (cc < near.shape[1])
+            near[rr[ok], cc[ok]] = True
+    near &= np.isfinite(costs[r0:r1, c0:c1])
+    if not near.any():
+        return None
+    rc = np.argwhere(near) + np.array([r0, c0])
+    k = int(np.argmin(((rc - np.asarray(preferred)) ** 2).sum(axis=1)))
+    return (int(rc[k, 0]), int(rc[k, 1]))

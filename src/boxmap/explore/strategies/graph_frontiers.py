@@ -149,16 +149,19 @@ def nearest_frontier(frontiers, costs: np.ndarray, past: np.ndarray, revisit_px:
 
 def finishing_frontier(state: EpisodeState, frontiers, stop: Decision, lam: float,
                        revisit_px: float, gain_map: np.ndarray | None = None,
-                       costs: np.ndarray | None = None) -> Decision:
+                       costs: np.ndarray | None = None, near_px: int = 0) -> Decision:
     """With no room left to visit: the best of the open ``frontiers`` by C3's reward and rules
     (:func:`.frontier.choose_frontier`), or ``stop`` when none is left (or reachable). The information
     gain is counted on ``gain_map`` (None: the accumulated map); ``costs``: the path lengths to reach
-    them by (None: on the accumulated map)."""
+    them by (None: on the accumulated map); ``near_px``: how near a frontier A*'s map must reach
+    (:func:`.frontier.reachable_cell`: the frontiers of M̂_topo ⊕ M_laser may lie where that map is
+    unknown, a doorway into unknown space the rendered graph shows)."""
     if not frontiers:
         return stop
     grid = state.map.grid if gain_map is None else gain_map
     rewards = frontier_rewards(grid, frontiers, state.robot.cell, lam=lam, radius_px=64.0)
-    d = choose_frontier(state, frontiers, rewards, revisit_px, info=dict(stop.info or {}), costs=costs)
+    d = choose_frontier(state, frontiers, rewards, revisit_px, info=dict(stop.info or {}), costs=costs,
+                        near_px=near_px)
     if d.goal is None:
         return stop
     d.info.update(goal_kind="frontier (graph exhausted)")

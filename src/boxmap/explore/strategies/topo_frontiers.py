@@ -66,7 +66,7 @@ class GraphFrontiers:
         # A*'s map of the mode; the gain on the frontiers' own
         mask, costs = reach if reach is not None else self._reach(state, views.plan)
         d = finishing_frontier(state, frontiers, stop, self.finish_lam, self.revisit_px, views.frontiers,
-                               costs)
+                               costs, int(self.frontier_reach_px))
         if self.mode == "compact" and d.goal is not None:
             d.path = astar_mask(mask, state.robot.cell, d.goal).cells
         return d
