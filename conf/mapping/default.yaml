@@ -18,4 +18,4 @@ max_occupied_share: 0.5        # a box with more of its known cells occupied is 
 min_known_share: 0.25          # ... once this share of it is known
 keep_measured: 0.7             # with the scan (paper/compact): a stored box a scan showed free for this share (null: off)
 keep_measured_side_px: 6.0     # ... keeps its part outside a new prediction that leaves it out, sides this long
-door_rings: false              # the rendering rings room boxes only, open doors cut through (true: door boxes ringed too)
+door_rings: true               # the rendering walls open door boxes in too (false: only room boxes; a door into no room ends in unknown)

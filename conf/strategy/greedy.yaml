@@ -17,7 +17,7 @@ junction_goals: true       # measure an L/T room where its boxes cross
 frontier_near_px: 8.0      # the frontier fallback only takes frontiers this near the room (null: any)
 reach_near_px: null        # last fallback: the reachable cell this near a room A* cannot reach (null: none)
 finish_frontiers: true     # with no room left, look at the open frontiers before stopping
-frontier_reach_px: 3       # a finishing frontier A* cannot reach is looked at from the reachable cell this near (0: off)
+frontier_reach_px: 0       # a finishing frontier A* cannot reach is looked at from the reachable cell this near (0: off)
 tour_frontiers: true       # open frontiers compete with the rooms during the tour
 tour_frontier_weight: 1.0  # ... at this weight on their path length
 finish_lam: 0.05           # information-gain weight of the finishing frontiers' reward

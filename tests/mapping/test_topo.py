@@ -129,8 +129,8 @@ def test_render_free_boxes_walls_around_unknown_elsewhere():
 def test_a_door_into_no_room_ends_in_unknown_without_door_rings():
     # a room 5..15 x 5..10; its door box crosses the bottom wall and reaches 3 px past it, where no room is
     rooms, door = [[5, 5, 15, 10], [5, 25, 15, 30]], [[8, 9, 11, 13]]
-    walled = TopoGraph.from_boxes((40, 20), rooms, door, [[0, 1]], door_rings=True).render()
-    open_ = TopoGraph.from_boxes((40, 20), rooms, door, [[0, 1]]).render()
+    walled = TopoGraph.from_boxes((40, 20), rooms, door, [[0, 1]]).render()
+    open_ = TopoGraph.from_boxes((40, 20), rooms, door, [[0, 1]], door_rings=False).render()
     assert (walled[13, 8:11] == OCCUPIED).all() and (open_[13, 8:11] == UNKNOWN).all()  # the door's far end
     assert (open_[10:13, 8:11] == FREE).all() and (open_[10, 5:8] == OCCUPIED).all()  # the room's wall stays
     assert (walled == open_)[:, :7].all() and (walled == open_)[14:].all()  # nothing else changes

@@ -132,10 +132,10 @@ class TopoGraph:
     erase it. None: off."""
     keep_measured_side_px: float = 6.0
     """... when that part has sides of at least this many pixels."""
-    door_rings: bool = False
-    """:meth:`render` draws the ring of walls around room boxes only and open doors cut through it (False),
-    so a door whose far end no room box covers ends in unknown space, a frontier, instead of a wall; True
-    rings the door boxes too (as before docs/results.md, "A doorway into unknown space")."""
+    door_rings: bool = True
+    """:meth:`render` draws the ring of walls around open door boxes too (True), or only around room boxes,
+    the doors cut through it (False): a door whose far end no room box covers then ends in unknown space,
+    a frontier, instead of a wall."""
     rooms: dict[int, RoomBox] = field(default_factory=dict)
     doors: dict[int, DoorBox] = field(default_factory=dict)
     same_room: set = field(default_factory=set)

@@ -118,7 +118,7 @@ class TopoStrategy(GraphFrontiers):
     measured (a corridor's far end)."""
     finish_frontiers: bool = True
     """When no room is left to visit but frontiers are, look there (:meth:`_finish`) instead of stopping."""
-    frontier_reach_px: int = 3
+    frontier_reach_px: int = 0
     """Such a frontier none of whose cells A*'s map reaches is looked at from the reachable cell this near
     it (0: not at all). In ``paper`` mode a door the graph draws into unknown space ends in a frontier the
     accumulated map has not measured."""
