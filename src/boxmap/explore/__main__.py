@@ -16,7 +16,7 @@ import torch
 from omegaconf import OmegaConf
 
 from boxmap import cli
-from boxmap.configs import compose
+from boxmap.configs import eval_views
 from boxmap.errors import BoxMapError, PoseError
 from boxmap.explore.batch import final_memory_bytes, final_rooms
 from boxmap.explore.episode import ExploreConfig, run_episode
@@ -113,7 +113,7 @@ def _predictor(args):
     if args.strategy not in NEEDS_MODEL:
         return None
     torch.set_num_threads(1)  # batch-1 inference: more threads only contend
-    views = args.views if args.views is not None else int(compose("evaluate").eval.views)
+    views = args.views if args.views is not None else eval_views()
     return ModelPredictor(load_predictor(args.weights, views=views))
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from boxmap.explore.episode import Decision, EpisodeState
@@ -105,12 +106,10 @@ def _reachable_near(cells: np.ndarray, preferred, costs: np.ndarray, r: int):
     h, w = costs.shape
     r0, c0 = max(int(cells[:, 0].min()) - r, 0), max(int(cells[:, 1].min()) - r, 0)
     r1, c1 = min(int(cells[:, 0].max()) + r + 1, h), min(int(cells[:, 1].max()) + r + 1, w)
-    near = np.zeros((r1 - r0, c1 - c0), bool)
-    for dr in range(-r, r + 1):
-        for dc in range(-r, r + 1):
-            rr, cc = cells[:, 0] + dr - r0, cells[:, 1] + dc - c0
-            ok = (rr >= 0) & (rr < near.shape[0]) & (cc >= 0) & (cc < near.shape[1])
-            near[rr[ok], cc[ok]] = True
+    seg = np.zeros((r1 - r0, c1 - c0), np.uint8)  # the segment's window, its cells set
+    seg[cells[:, 0] - r0, cells[:, 1] - c0] = 1
+    near = cv2.dilate(seg, np.ones((2 * r + 1, 2 * r + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                      borderValue=0).astype(bool)
     near &= np.isfinite(costs[r0:r1, c0:c1])
     if not near.any():
         return None
