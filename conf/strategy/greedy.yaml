@@ -34,6 +34,7 @@ check_view: merged         # paper/compact door check: merged (rendered graph + 
 refine_view: merged        # paper/compact refinement on the crop of: merged (rendered graph + scan) | scan
 local_frontiers: true      # paper/compact: a room's frontier fallback on the rendered graph + scan
 graph_frontiers: true      # paper/compact: frontiers of the rendered graph + scan (false: the paper's stop)
+open_drawn_walls: false    # paper/compact: a wall drawn where the scan saw free space reach a box edge, no wall: frontier kept
 frontier_memory: true      # paper/compact: keep open frontiers seen earlier until explained
                            # (true | false | beyond_home: in worlds larger than a home only)
 remember_hypothesised: true   # ... and the scan's frontiers inside rooms predicted, not entered yet

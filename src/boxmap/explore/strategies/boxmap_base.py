@@ -175,6 +175,11 @@ class TopoStrategy(GraphFrontiers):
     graph_frontiers: bool = True
     """``paper``/``compact``: the open, tour and finishing frontiers are those of M̂_topo ⊕ M_laser (free
     space of the scan that no room of the graph explains); False: none, the paper's stop rule."""
+    open_drawn_walls: bool = False
+    """``paper``/``compact`` with ``graph_frontiers``: a wall the rendered graph draws where the scan saw
+    free space reach a box's edge and no wall (:func:`.views.drawn_walls_at_scan`) leaves the scan's
+    frontier there open, and a known box does not hide that frontier: a doorway seen at a grazing angle
+    under a box the network drew over it."""
     frontier_memory: bool | str = True
     """``paper``/``compact`` with ``graph_frontiers``: open frontiers seen earlier are kept until a later
     measurement explains them (:mod:`.frontier_memory`), so a frontier left behind is come back for
@@ -297,7 +302,7 @@ class TopoStrategy(GraphFrontiers):
         self._grid = grid
         render = self.topo.render()  # Ĝ_t: the decision's views and the progression's record
         views = decision_views(self.mode, grid, state.last_local, render, self.local_frontiers,
-                               self.graph_frontiers)
+                               self.graph_frontiers, self.open_drawn_walls)
         if self._remembers and self.mode != "grid" and views.frontiers is not None:
             self._remember(state, views)
         nav = build_nav(self.topo, (pose[1] + 0.5, pose[0] + 0.5), alpha=self.alpha)

@@ -63,7 +63,7 @@ def _on_fringe(f, lived: np.ndarray, far: np.ndarray, range_px: float | None, fr
 
 def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, known_share: float,
                    unvisited=(), poses=(), range_px: float | None = None, extra=(), found=None,
-                   fringe_px: float = 0.0) -> list:
+                   fringe_px: float = 0.0, facing=()) -> list:
     """Frontiers of at least ``min_size`` cells that the graph ``topo`` does not explain: not inside an exact
     room, not deeper than ``edge_px`` inside a room box known for ``known_share`` (a shadow in a room
     already seen; new rooms lie beyond the rooms' walls, and a doorway not yet seen through is a frontier on
@@ -75,7 +75,10 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
     ``range_px``; a corridor is not) unless the laser ran out of range at it (on ``grid`` a box far from
     the scan is known because it is drawn, not because it was seen, and the ring drawn around a box can make
     it look measured whole). ``found``: ``find_frontiers(grid, min_size=min_size)`` when already made.
-    ``fringe_px`` > 0: what is left is also hidden on a measured room's fringe (:func:`_on_fringe`)."""
+    ``fringe_px`` > 0: what is left is also hidden on a measured room's fringe (:func:`_on_fringe`).
+    ``facing``: frontiers that a wall the graph draws and the scan did not see closes on ``grid``
+    (:meth:`.views.DecisionViews.facing_frontiers`): they face out of their box (a doorway seen at a
+    grazing angle, not a shadow in the room), a known box does not hide them; the other rules hold."""
     frontiers = find_frontiers(grid, min_size=min_size) if found is None else found
     m = edge_px
     rooms = list(topo.rooms.values())
@@ -93,22 +96,24 @@ def open_frontiers(topo, grid: np.ndarray, *, min_size: int, edge_px: float, kno
             known[k] = known_share_of(rooms[k].box, grid)
         return known[k]
 
-    def kept(fs, seen_now: bool) -> list:
+    def kept(fs, seen_now: bool, faces: bool = False) -> list:
         goals = [f.goal for f in fs]  # every frontier against every box at once: [boxes, frontiers]
         pend, in_box, deep = (cells_in_boxes(goals, b) for b in (pending, boxes, inner))
         return [f for i, f in enumerate(fs)
-                if not pend[:, i].any() and not hidden(f, seen_now, in_box[:, i], deep[:, i] & ~exact)]
+                if not pend[:, i].any() and not hidden(f, seen_now, in_box[:, i], deep[:, i] & ~exact, faces)]
 
-    def hidden(f, seen_now: bool, in_box: np.ndarray, deep: np.ndarray) -> bool:
+    def hidden(f, seen_now: bool, in_box: np.ndarray, deep: np.ndarray, faces: bool = False) -> bool:
         if not seen_now:
             return _measured_in(f, boxes[in_box], far, range_px) and not _out_of_range(f, tree, range_px)
         if (exact & in_box).any():
             return True
         if _out_of_range(f, tree, range_px):
             return False
+        if faces:
+            return False
         return any(share(int(k)) >= known_share for k in np.nonzero(deep)[0])
 
-    out = kept(frontiers, True) + kept(extra, False)
+    out = kept(frontiers, True) + kept(extra, False) + (kept(list(facing), True, True) if facing else [])
     if fringe_px <= 0:
         return out
     lived = boxes[cells_in_boxes(far, boxes).any(axis=1)]  # boxes a measurement was taken in

@@ -26,20 +26,22 @@ class GraphFrontiers:
     """Frontier methods of :class:`~.boxmap_base.TopoStrategy`."""
 
     def open_frontiers(self, grid: np.ndarray, unvisited=(), poses=(), range_px: float | None = None,
-                       found=None) -> list:
+                       found=None, facing=()) -> list:
         """The frontiers the graph does not explain, by this strategy's ``finish_*`` settings
-        (:func:`.graph_frontiers.open_frontiers`; ``found``: ``grid``'s frontiers, when already searched)."""
+        (:func:`.graph_frontiers.open_frontiers`; ``found``: ``grid``'s frontiers, when already searched;
+        ``facing``: :meth:`.views.DecisionViews.facing_frontiers`)."""
         return open_frontiers(self.topo, grid, min_size=self.finish_min_frontier, edge_px=self.finish_edge_px,
                               known_share=self.finish_known_share, unvisited=unvisited, poses=poses,
                               range_px=range_px, extra=self._memory.remembered, found=found,
-                              fringe_px=self.finish_fringe_px)
+                              fringe_px=self.finish_fringe_px, facing=facing)
 
     def _open_in(self, views: DecisionViews, state: EpisodeState, unvisited=()) -> list:
         """:meth:`open_frontiers` of this decision's frontier view, its frontiers searched once; in
         ``paper``/``compact`` mode with ``known_on_scan``, also the scan's frontiers inside a box the robot
         stands in that the scan sees too little of (:func:`.graph_frontiers.unseen_where_standing`)."""
+        facing = views.facing_frontiers(self.finish_min_frontier)
         out = self.open_frontiers(views.frontiers, unvisited, state.visited, self._range_px(state),
-                                  views.found_frontiers(self.finish_min_frontier))
+                                  views.found_frontiers(self.finish_min_frontier), facing)
         if self.mode == "grid" or not self.known_on_scan:
             return out
         boxes = [r.box for r in self.topo.rooms.values()]
