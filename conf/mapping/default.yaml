@@ -19,3 +19,4 @@ min_known_share: 0.25          # ... once this share of it is known
 keep_measured: 0.7             # with the scan (paper/compact): a stored box a scan showed free for this share (null: off)
 keep_measured_side_px: 6.0     # ... keeps its part outside a new prediction that leaves it out, sides this long
 door_rings: true               # the rendering walls open door boxes in too (false: only room boxes; a door into no room ends in unknown)
+room_walls: true               # the rendering draws a wall where the boxes of two rooms meet, but in open doors

@@ -80,6 +80,7 @@ from boxmap.geometry.pixel_boxes import box_cells
 from boxmap.mapping import consolidate, topo_checks
 from boxmap.mapping.snapping import snap_box
 from boxmap.mapping.topo_nodes import DoorBox, RoomBox
+from boxmap.mapping.topo_render import room_walls
 from boxmap.mapping.topo_update import (
     drop_duplicates,
     forget_doors,
@@ -136,6 +137,10 @@ class TopoGraph:
     """:meth:`render` draws the ring of walls around open door boxes too (True), or only around room boxes,
     the doors cut through it (False): a door whose far end no room box covers then ends in unknown space,
     a frontier, instead of a wall."""
+    room_walls: bool = True
+    """:meth:`render` draws a wall (one pixel) where the boxes of two different rooms meet or overlap, but in
+    open doors (:func:`boxmap.mapping.topo_render.room_walls`); False: the boxes' union is free, so two
+    rooms whose boxes touch have no wall between them."""
     rooms: dict[int, RoomBox] = field(default_factory=dict)
     doors: dict[int, DoorBox] = field(default_factory=dict)
     same_room: set = field(default_factory=set)
@@ -334,6 +339,15 @@ class TopoGraph:
                 free[box_cells(d.box, shape)] = True
         return free
 
+    def door_mask(self, shape=None) -> np.ndarray:
+        """Cells of the open doors' boxes."""
+        shape = tuple(shape or self.shape)
+        out = np.zeros(shape, dtype=bool)
+        for d in self.doors.values():
+            if d.open:
+                out[box_cells(d.box, shape)] = True
+        return out
+
     def render(self, shape=None) -> np.ndarray:
         """M̂^topo ``uint8 [H, W]``: FREE in boxes and open doors, OCCUPIED around them, else UNKNOWN."""
         free = self.free_mask(shape)
@@ -343,6 +357,8 @@ class TopoGraph:
                           borderValue=0).astype(bool) & ~free
         out[ring] = OCCUPIED
         out[free] = FREE
+        if self.room_walls and len(self.rooms) > 1:
+            out[room_walls(self, free.shape) & ~self.door_mask(free.shape)] = OCCUPIED
         return out
 
     def tsdf(self, gamma_px: float = GAMMA_PX, shape=None) -> np.ndarray:
