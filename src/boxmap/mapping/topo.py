@@ -50,7 +50,9 @@ Update (:meth:`TopoGraph.update`, one call per measurement)
 
 Rendering (:meth:`TopoGraph.render`)
     The next step's M̂^topo: FREE in every room box and open door box (pixel centres inside), OCCUPIED on the
-    one-pixel ring around that free space (the walls the boxes imply), UNKNOWN elsewhere. This is what an
+    one-pixel ring around that free space (the walls the boxes imply) and, with ``room_walls``, on one pixel
+    where the boxes of two different rooms meet outside an open door (:mod:`boxmap.mapping.topo_render`),
+    UNKNOWN elsewhere. This is what an
     accumulated occupancy map looks like, the network's pre-training input, rather than "occupied
     everywhere but the boxes". :meth:`TopoGraph.tsdf` is the TSDF of that map (non-free = wall), the one
     compared with the ground truth (metric M2).
@@ -349,7 +351,8 @@ class TopoGraph:
         return out
 
     def render(self, shape=None) -> np.ndarray:
-        """M̂^topo ``uint8 [H, W]``: FREE in boxes and open doors, OCCUPIED around them, else UNKNOWN."""
+        """M̂^topo ``uint8 [H, W]``: FREE in boxes and open doors, OCCUPIED around them (and, with
+        :attr:`room_walls`, where the boxes of two rooms meet), else UNKNOWN."""
         free = self.free_mask(shape)
         out = np.full(free.shape, UNKNOWN, dtype=np.uint8)
         walled = free if self.door_rings or not self.doors else self.free_mask(shape, doors=False)
