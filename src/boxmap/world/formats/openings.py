@@ -11,6 +11,11 @@ import numpy as np
 
 from boxmap.world.floorplan import MAX_WALL, Box, Room, shared_wall
 
+DOOR_DEPTH = 0.9
+"""Metres: the deepest a door box reaches across its wall (:func:`door_box`). A door up to this wide keeps
+the square box of the plans' convention (the generated homes' doors are 0.84 m); a wider opening's box is
+this deep."""
+
 
 @dataclass(frozen=True)
 class Opening:
@@ -120,6 +125,7 @@ def door_box(
     max_offset: float = 1.5,
     min_side: float = 0.3,
     max_wall: float = MAX_WALL,
+    max_depth: float | None = DOOR_DEPTH,
 ) -> Box | None:
     """A square door box for an opening at ``center``, snapped to straddle the wall shared by the rooms.
 
@@ -129,7 +135,10 @@ def door_box(
     two facing edges. Its side is ``width``, reduced to fit that overlap and so that it does not reach
     past the far side of either facing box, and at least the wall's thickness (so that it spans the gap)
     and ``min_side``. ``None`` when no pair of boxes admits a door within ``max_offset`` metres of
-    ``center``.
+    ``center``. Across the wall the box is at most ``max_depth`` deep (and at least the wall and 0.1 m
+    each side; None: square): an opening wider than a door, two rooms meeting without a wall, gets a box
+    as wide as the opening, not a square that reaches metres into both rooms and over the walls that meet
+    the opening.
     """
     best, best_d = None, math.inf
     for a in room_a.boxes:
@@ -153,7 +162,8 @@ def door_box(
             along = min(max(c_along, s0 + side / 2), s1 - side / 2)
             d = math.hypot(mid - c_across, along - c_along)
             if d < best_d:
-                lo, hi = mid - side / 2, mid + side / 2
+                depth = side if max_depth is None else min(side, max(max_depth, (w1 - w0) + 0.2))
+                lo, hi = mid - depth / 2, mid + depth / 2
                 al, ah = along - side / 2, along + side / 2
                 best_d = d
                 best = Box(lo, al, hi, ah) if ax == "x" else Box(al, lo, ah, hi)
