@@ -336,32 +336,33 @@ class TopoGraph:
         free = np.zeros(shape, dtype=bool)
         for r in self.rooms.values():
             free[box_cells(r.box, shape)] = True
-        for d in self.doors.values() if doors else ():
-            if d.open or not open_doors_only:
-                free[box_cells(d.box, shape)] = True
+        if doors:
+            free |= self.door_mask(shape, open_only=open_doors_only)
         return free
 
-    def door_mask(self, shape=None) -> np.ndarray:
-        """Cells of the open doors' boxes."""
+    def door_mask(self, shape=None, open_only: bool = True) -> np.ndarray:
+        """Cells of the doors' boxes (the open ones only with ``open_only``)."""
         shape = tuple(shape or self.shape)
         out = np.zeros(shape, dtype=bool)
         for d in self.doors.values():
-            if d.open:
+            if d.open or not open_only:
                 out[box_cells(d.box, shape)] = True
         return out
 
     def render(self, shape=None) -> np.ndarray:
         """M̂^topo ``uint8 [H, W]``: FREE in boxes and open doors, OCCUPIED around them (and, with
         :attr:`room_walls`, where the boxes of two rooms meet), else UNKNOWN."""
-        free = self.free_mask(shape)
+        rooms = self.free_mask(shape, doors=False)
+        doors = self.door_mask(rooms.shape)
+        free = rooms | doors
         out = np.full(free.shape, UNKNOWN, dtype=np.uint8)
-        walled = free if self.door_rings or not self.doors else self.free_mask(shape, doors=False)
+        walled = free if self.door_rings or not self.doors else rooms
         ring = cv2.dilate(walled.astype(np.uint8), np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT,
                           borderValue=0).astype(bool) & ~free
         out[ring] = OCCUPIED
         out[free] = FREE
         if self.room_walls and len(self.rooms) > 1:
-            out[room_walls(self, free.shape) & ~self.door_mask(free.shape)] = OCCUPIED
+            out[room_walls(self, free.shape) & ~doors] = OCCUPIED
         return out
 
     def tsdf(self, gamma_px: float = GAMMA_PX, shape=None) -> np.ndarray:

@@ -127,7 +127,8 @@ def door_box(
     max_wall: float = MAX_WALL,
     max_depth: float | None = DOOR_DEPTH,
 ) -> Box | None:
-    """A square door box for an opening at ``center``, snapped to straddle the wall shared by the rooms.
+    """A door box for an opening at ``center`` (square up to ``max_depth``), snapped to straddle the wall
+    shared by the rooms.
 
     Among the pairs of facing boxes (one of each room, :func:`shared_wall`, wall orientation ``axis`` when
     given) the door goes to the pair whose snapped door lies nearest ``center``: centred across the wall
